@@ -1,0 +1,182 @@
+"""Planner: reference trajectory (10) and the outer position loop, eqs. (3)-(6).
+
+At every sample k, with e_x = x_r - x and e_y = y_r - y::
+
+    x^_r,k = dx_r,k / h  if |e_x,k| <= eps_x,  else  e_x,k / h          (3)
+    y^_r,k = dy_r,k / h  if |e_y,k| <= eps_y,  else  e_y,k / h          (4)
+    v_r = sqrt(x^_r^2 + y^_r^2),   theta_r = atan2(y^_r, x^_r)          (5), (6)
+
+The increment dx_r,k is, by default, the motion of the reference over the last
+sample, ``x_r,k - x_r,k-1`` (zero at k = 0); the measurements of SPEC section 3 are
+made with it.  ``increment = 1`` takes the motion over the coming sample,
+``x_r,k+1 - x_r,k``, which the off-line reference also allows.  theta_r is
+unwrapped to the branch nearest the robot's heading (theta is continuous, atan2 is
+not); when v_r is zero theta_r keeps its last value.
+
+The correction branch e/h is an outer-loop gain of 1/h and can destabilise the
+loop (SPEC section 3).  The planner therefore stops with :class:`TrackingError`,
+naming the time and the error, once ``sqrt(e_x^2 + e_y^2)`` passes
+``max_tracking_error``.
+
+Standard library only: this module travels inside the planner FMU.
+"""
+
+import math
+from dataclasses import dataclass
+
+from .errors import ParameterError, TrackingError, require_finite, require_positive
+from .potential_field import ReferenceTrajectory, Source, field
+from . import paper_case
+
+__all__ = [
+    "INCREMENT_BACKWARD",
+    "INCREMENT_FORWARD",
+    "PlannerParameters",
+    "OuterLoop",
+    "nearest_branch",
+]
+
+INCREMENT_BACKWARD = 0  # dx_r,k = x_r,k - x_r,k-1
+INCREMENT_FORWARD = 1  # dx_r,k = x_r,k+1 - x_r,k
+
+# A start or goal closer than this to a singular point of the field is refused (m).
+SINGULARITY_DISTANCE = 1e-6
+
+_TWO_PI = 2.0 * math.pi
+
+
+def nearest_branch(angle, near):
+    """``angle`` shifted by a multiple of 2 pi to lie within pi of ``near``."""
+    return angle + _TWO_PI * round((near - angle) / _TWO_PI)
+
+
+@dataclass(frozen=True)
+class PlannerParameters:
+    """Start, goal, obstacles, reference speed and the outer-loop settings (SPEC section 3).
+
+    Defaults are the paper case (SPEC section 6).
+    """
+
+    x_start: float = paper_case.START[0]
+    y_start: float = paper_case.START[1]
+    x_goal: float = paper_case.GOAL.x
+    y_goal: float = paper_case.GOAL.y
+    q_goal: float = paper_case.GOAL.q
+    speed: float = paper_case.SPEED
+    eps_x: float = paper_case.EPS
+    eps_y: float = paper_case.EPS
+    h: float = paper_case.H
+    max_tracking_error: float = paper_case.MAX_TRACKING_ERROR
+    obstacles: tuple = paper_case.OBSTACLES
+    increment: int = INCREMENT_BACKWARD
+
+    def __post_init__(self):
+        for name in ("x_start", "y_start", "x_goal", "y_goal", "q_goal"):
+            object.__setattr__(self, name, require_finite(name, getattr(self, name)))
+        for name in ("speed", "eps_x", "eps_y", "h", "max_tracking_error"):
+            object.__setattr__(self, name, require_positive(name, getattr(self, name)))
+        if not self.q_goal < 0.0:
+            raise ParameterError(f"q_goal = {self.q_goal:g} is not allowed: it must be < 0 (the goal attracts)")
+        if self.increment not in (INCREMENT_BACKWARD, INCREMENT_FORWARD):
+            raise ParameterError(
+                f"increment = {self.increment!r} is not allowed: it must be 0 (x_r,k - x_r,k-1) or 1 (x_r,k+1 - x_r,k)"
+            )
+        obstacles = []
+        for j, ob in enumerate(self.obstacles, start=1):
+            ox = require_finite(f"obs{j}_x", ob[0])
+            oy = require_finite(f"obs{j}_y", ob[1])
+            oq = require_positive(f"obs{j}_q", ob[2])
+            for what, px, py in (("start", self.x_start, self.y_start), ("goal", self.x_goal, self.y_goal)):
+                if math.hypot(px - ox, py - oy) < SINGULARITY_DISTANCE:
+                    raise ParameterError(
+                        f"obs{j}_x, obs{j}_y = ({ox:g}, {oy:g}) is not allowed: it is on the {what} "
+                        f"({px:g}, {py:g}), where the field (9) is singular; keep them more than "
+                        f"{SINGULARITY_DISTANCE:g} m apart"
+                    )
+            obstacles.append(Source(ox, oy, oq))
+        object.__setattr__(self, "obstacles", tuple(obstacles))
+
+    @property
+    def goal(self):
+        return Source(self.x_goal, self.y_goal, self.q_goal)
+
+    @property
+    def sources(self):
+        """Obstacles, then the goal: the singular points of the field (9)."""
+        return self.obstacles + (self.goal,)
+
+    def initial_heading(self):
+        """Heading of the field (9) at the start point (rad)."""
+        rx, ry = field(self.sources, self.x_start, self.y_start)
+        return math.atan2(ry, rx)
+
+
+class OuterLoop:
+    """The planner of Fig. 3: reference trajectory, CB-xp, CB-yp and the blocks (5), (6).
+
+    Parameters
+    ----------
+    params : PlannerParameters
+
+    Attributes
+    ----------
+    x_r, y_r, v_r, theta_r, e_x, e_y : float
+        Outputs of the last sample (before the first: the start point, v_r = 0,
+        theta_r along the field, e from :meth:`initialize`).
+    """
+
+    def __init__(self, params):
+        self.params = params
+        self.reference = ReferenceTrajectory(
+            params.sources, (params.x_start, params.y_start), (params.x_goal, params.y_goal), params.speed, params.h
+        )
+        self._forward = params.increment == INCREMENT_FORWARD
+        self._previous = (params.x_start, params.y_start)
+        self._inv_h = 1.0 / params.h
+        self.x_r = params.x_start
+        self.y_r = params.y_start
+        self.v_r = 0.0
+        self.theta_r = params.initial_heading()
+        self.e_x = 0.0
+        self.e_y = 0.0
+
+    def initialize(self, x, y, theta):
+        """Outputs before the first sample, from the robot's initial pose."""
+        self.e_x = self.x_r - x
+        self.e_y = self.y_r - y
+        self.theta_r = nearest_branch(self.theta_r, theta)
+
+    def step(self, t, x, y, theta):
+        """One sample at time ``t`` from the robot's pose; returns (v_r, theta_r)."""
+        p = self.params
+        ref = self.reference
+        x_r = ref.x
+        y_r = ref.y
+        x_next, y_next = ref.advance()
+        if self._forward:
+            dx = x_next - x_r
+            dy = y_next - y_r
+        else:
+            dx = x_r - self._previous[0]
+            dy = y_r - self._previous[1]
+            self._previous = (x_r, y_r)
+        e_x = x_r - x
+        e_y = y_r - y
+        error = math.hypot(e_x, e_y)
+        if not error <= p.max_tracking_error:  # also catches a non-finite pose
+            raise TrackingError(
+                f"tracking error {error:.4g} m at t = {t:g} s exceeds max_tracking_error = "
+                f"{p.max_tracking_error:g} m: the outer loop (3)-(6) diverged"
+            )
+        inv_h = self._inv_h
+        xh = (dx if abs(e_x) <= p.eps_x else e_x) * inv_h  # (3)
+        yh = (dy if abs(e_y) <= p.eps_y else e_y) * inv_h  # (4)
+        v_r = math.hypot(xh, yh)  # (5)
+        if v_r > 0.0:
+            self.theta_r = nearest_branch(math.atan2(yh, xh), theta)  # (6)
+        self.x_r = x_r
+        self.y_r = y_r
+        self.v_r = v_r
+        self.e_x = e_x
+        self.e_y = e_y
+        return v_r, self.theta_r
