@@ -1,0 +1,5 @@
+"""Subcommands of ``wmr-cosim``: build."""
+
+
+def add_commands(subparsers):
+    pass

@@ -1,0 +1,5 @@
+"""Subcommands of ``wmr-cosim``: design."""
+
+
+def add_commands(subparsers):
+    pass

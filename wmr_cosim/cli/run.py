@@ -1,0 +1,5 @@
+"""Subcommands of ``wmr-cosim``: run."""
+
+
+def add_commands(subparsers):
+    pass
