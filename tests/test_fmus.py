@@ -1,0 +1,247 @@
+"""The four FMUs as built by pythonfmu and loaded by fmpy: validity, numbers, independence, errors."""
+
+import math
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.validation import validate_fmu
+
+from wmr_cosim.components import readme
+from wmr_cosim.components.build import COMPONENTS, build_fmu, fmu_path
+from wmr_cosim.core import paper_case
+from wmr_cosim.core.disturbance import DisturbanceProfile
+from wmr_cosim.core.pifc import PIFCParameters, PIFuzzyController
+from wmr_cosim.core.planner import OuterLoop, PlannerParameters
+from wmr_cosim.core.plant import PlantParameters, PlantState, WheeledMobileRobot
+
+from conftest import get, set_
+
+NAMES = list(COMPONENTS)
+
+
+def structured(t, **columns):
+    return np.array(list(zip(t, *columns.values())), dtype=[("time", float)] + [(k, float) for k in columns])
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_fmu_validates(fmu_dir, name):
+    assert validate_fmu(str(fmu_path(fmu_dir, name))) == []
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_model_description_is_complete(fmu_dir, name):
+    md = read_model_description(str(fmu_path(fmu_dir, name)))
+    units = {u.name for u in md.unitDefinitions}
+    for v in md.modelVariables:
+        assert v.description, v.name
+        if v.type == "Real":
+            assert v.unit in units, v.name
+        else:
+            assert v.variability in ("fixed", "discrete"), v.name
+    outputs = [v for v in md.modelVariables if v.causality == "output"]
+    assert {u.variable for u in md.outputs} == set(outputs)
+    assert all(u.dependencies == [] for u in md.outputs)  # no direct feed-through
+    calculated = {v for v in md.modelVariables if v.causality == "calculatedParameter"}
+    assert {u.variable for u in md.initialUnknowns} == set(outputs) | calculated
+    assert md.coSimulation.canHandleVariableCommunicationStepSize == (name in ("plant", "disturbance"))
+    with zipfile.ZipFile(fmu_path(fmu_dir, name)) as z:
+        assert "documentation/index.html" in z.namelist()
+
+
+def test_pifc_shows_the_tuned_values(fmu_dir):
+    md = read_model_description(str(fmu_path(fmu_dir, "pifc")))
+    names = [v.name for v in md.modelVariables if v.causality == "calculatedParameter"]
+    assert names == ["K_P", "K_I", "lambda", "B_de", "B_du"]
+
+
+def test_plant_simulates_as_the_core(fmu_dir):
+    t = np.arange(0.0, 20.0 + 1e-9, 0.1)
+    u1, u2 = 0.02 * np.cos(0.3 * t), 0.05 * np.sin(0.2 * t)
+    d1, d2 = np.where(t >= 5, 0.006, 0.0), np.where(t >= 7, 0.09, 0.0)
+    res = simulate_fmu(str(fmu_path(fmu_dir, "plant")), stop_time=20.0, output_interval=0.1,
+                       input=structured(t, u1=u1, u2=u2, d1=d1, d2=d2))
+    robot = WheeledMobileRobot(PlantParameters(), PlantState(10.0, 1.0, paper_case.initial_heading(), 0, 0, 0))
+    expected = [robot.state] + [robot.advance(u1[k], u2[k], d1[k], d2[k], 0.1) for k in range(len(t) - 1)]
+    expected = np.array(expected)
+    for i, name in enumerate(("x", "y", "theta", "v", "a_v", "omega")):
+        np.testing.assert_allclose(res[name], expected[:, i], rtol=0, atol=1e-12, err_msg=name)
+
+
+def test_pifc_simulates_as_the_core(fmu_dir):
+    t = np.arange(0.0, 30.0 + 1e-9, 0.1)
+    r, y = 0.02 + 0.01 * (t > 10), 0.015 * np.sin(0.5 * t)
+    res = simulate_fmu(str(fmu_path(fmu_dir, "pifc")), stop_time=30.0, output_interval=0.1,
+                       input=structured(t, r=r, y=y), start_values={"B_e": 0.45, "ref_filter": 2})
+    c = PIFuzzyController(PIFCParameters(B_e=0.45, ref_filter=2))
+    u = [0.0] + [c.step(r[k], y[k]) for k in range(len(t) - 1)]
+    np.testing.assert_allclose(res["u"], u, rtol=0, atol=1e-15)
+
+
+def test_planner_simulates_as_the_core(fmu_dir):
+    params = PlannerParameters()
+    ref = OuterLoop(params)
+    t = np.arange(0.0, 40.0 + 1e-9, 0.1)
+    # a robot that lags the start and drifts a little
+    x = 10.0 - 0.015 * t
+    y = 1.0 + 0.006 * t + 0.01 * np.sin(t)
+    theta = np.full_like(t, 0.4)
+    res = simulate_fmu(str(fmu_path(fmu_dir, "planner")), stop_time=40.0, output_interval=0.1,
+                       input=structured(t, x=x, y=y, theta=theta))
+    ref.initialize(x[0], y[0], theta[0])
+    rows = [(ref.v_r, ref.theta_r, ref.e_x, ref.e_y)]
+    for k in range(len(t) - 1):
+        ref.step(t[k], x[k], y[k], theta[k])
+        rows.append((ref.v_r, ref.theta_r, ref.e_x, ref.e_y))
+    rows = np.array(rows)
+    for i, name in enumerate(("v_r", "theta_r", "e_x", "e_y")):
+        np.testing.assert_allclose(res[name], rows[:, i], rtol=0, atol=1e-12, err_msg=name)
+
+
+def test_disturbance_simulates_eq_20(fmu_dir):
+    res = simulate_fmu(str(fmu_path(fmu_dir, "disturbance")), stop_time=1200.0, output_interval=0.1)
+    # the value read after doStep(t_k) is d(t_k), recorded at t_k+1
+    t = res["time"]
+    d1 = DisturbanceProfile(0.006)
+    d2 = DisturbanceProfile(0.09)
+    np.testing.assert_allclose(res["d1"][1:], [d1(tk) for tk in t[:-1]], atol=0)
+    np.testing.assert_allclose(res["d2"][1:], [d2(tk) for tk in t[:-1]], atol=0)
+    assert res["d1"][1101] == 0.006 and res["d1"][1100] == 0.0
+
+
+def test_two_pifc_instances_in_one_process_stay_independent(fmu_dir, host):
+    fmu = fmu_path(fmu_dir, "pifc")
+    a = host.instantiate(fmu, "C-1", real={"B_e": 0.3})
+    b = host.instantiate(fmu, "C-2", real={"B_e": 0.45, "beta": 6.0}, integer={"mode": 1})
+    ca = PIFuzzyController(PIFCParameters(B_e=0.3))
+    cb = PIFuzzyController(PIFCParameters(B_e=0.45, beta=6.0, mode=1))
+    assert get(a, "B_du")[0] == pytest.approx(ca.tuning.B_du)
+    assert get(b, "K_P")[0] == pytest.approx(cb.tuning.K_P)
+    for k in range(50):
+        r, y = 0.02, 0.0005 * k
+        for s in (a, b):
+            set_(s, r=r, y=y)
+            s.doStep(k * 0.1, 0.1)
+        assert get(a, "u")[0] == ca.step(r, y)
+        assert get(b, "u")[0] == cb.step(r, y)
+
+
+def test_wrong_communication_step_is_refused_with_both_values(fmu_dir, host):
+    s = host.instantiate(fmu_path(fmu_dir, "pifc"), "C-1")
+    with pytest.raises(FMICallException, match="discard"):
+        s.doStep(0.0, 0.05)
+    assert "communication step 0.05 s differs from the sampling period h = 0.1 s" in host.text()
+    s.doStep(0.0, 0.1)  # nothing changed: the right step still works
+    p = host.instantiate(fmu_path(fmu_dir, "planner"), "planner")
+    with pytest.raises(FMICallException, match="discard"):
+        p.doStep(0.0, 1.0)
+    assert "communication step 1 s differs from the sampling period h = 0.1 s" in host.text()
+
+
+BAD_PARAMETERS = [
+    ("pifc", {"beta": 1.0}, {}, "beta = 1 is not allowed: it must be > 1"),
+    ("pifc", {"beta": 0.5}, {}, "beta = 0.5 is not allowed: it must be > 1"),
+    ("pifc", {"T_sigma": 0.0}, {}, "T_sigma = 0 is not allowed: it must be > 0"),
+    ("pifc", {"h": -0.1}, {}, "h = -0.1 is not allowed: it must be > 0"),
+    ("pifc", {"B_e": 0.0}, {}, "B_e = 0 is not allowed: it must be > 0"),
+    ("pifc", {"m": 1.3}, {}, "m, n, p = 1.3, 1.2, 1.4 are not allowed: they must satisfy 0 < m < n < p < 2"),
+    ("pifc", {"p": 2.0}, {}, "they must satisfy 0 < m < n < p < 2"),
+    ("pifc", {}, {"ref_filter": 3}, "ref_filter = 3 is not allowed"),
+    ("planner", {}, {"n_obstacles": 9}, "n_obstacles = 9 is not allowed: it must be in 0..8"),
+    ("planner", {}, {"n_obstacles": -1}, "n_obstacles = -1 is not allowed: it must be in 0..8"),
+    ("planner", {"x_start": 5.0, "y_start": 7.0}, {}, "obs2_x, obs2_y = (5, 7) is not allowed: it is on the start"),
+    ("planner", {}, {"n_obstacles": 4}, "obs4_q = 0 is not allowed: it must be > 0"),
+    ("plant", {"T_sigma2": -1.0}, {}, "T_sigma2 = -1 is not allowed: it must be > 0"),
+    ("disturbance", {"t_2": 50.0}, {}, "must not decrease"),
+]
+
+
+@pytest.mark.parametrize("name, real, integer, message", BAD_PARAMETERS)
+def test_bad_parameters_fail_initialization_naming_parameter_and_range(fmu_dir, host, name, real, integer, message):
+    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode"):
+        host.instantiate(fmu_path(fmu_dir, name), "bad", real=real, integer=integer)
+    assert message in host.text()
+
+
+def test_divergence_stops_the_planner_with_time_and_error(fmu_dir, host):
+    p = host.instantiate(fmu_path(fmu_dir, "planner"), "planner")
+    set_(p, x=20.0, y=1.0)
+    with pytest.raises(FMICallException, match="fatal"):
+        p.doStep(12.5, 0.1)
+    assert "tracking error 10 m at t = 12.5 s exceeds max_tracking_error = 5 m" in host.text()
+
+
+def test_non_finite_input_is_refused_by_name(fmu_dir, host):
+    s = host.instantiate(fmu_path(fmu_dir, "plant"), "plant")
+    set_(s, u2=math.inf)
+    with pytest.raises(FMICallException, match="discard"):
+        s.doStep(0.0, 0.1)
+    assert "input u2 = inf at t = 0 s is not finite" in host.text()
+
+
+def test_what_fmi_forbids_to_set_is_refused(fmu_dir, host):
+    s = host.instantiate(fmu_path(fmu_dir, "plant"), "plant")
+    with pytest.raises(FMICallException):
+        s.setReal([s.vr["k_p1"]], [2.0])
+    assert "parameter k_p1 is fixed: it cannot change after initialization" in host.text()
+    s2 = host.instantiate(fmu_path(fmu_dir, "plant"), "plant2")
+    with pytest.raises(FMICallException):
+        s2.setReal([s2.vr["x"]], [2.0])
+    assert "x is a output: it cannot be set" in host.text()
+
+
+def test_plant_outputs_show_the_initial_state_during_initialization(fmu_dir, host):
+    s = host.instantiate(fmu_path(fmu_dir, "plant"), "plant", real={"x0": 3.0, "y0": -2.0, "v0": 0.5},
+                         initialize=False)
+    assert get(s, "x", "y", "v") == [3.0, -2.0, 0.5]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_fmu_code_needs_only_the_standard_library(fmu_dir, tmp_path, name):
+    """Run the slave from the FMU's resources in an isolated interpreter without site-packages."""
+    with zipfile.ZipFile(fmu_path(fmu_dir, name)) as z:
+        z.extractall(tmp_path)
+    module = (tmp_path / "resources" / "slavemodule.txt").read_text().strip()
+    script = f"""
+import importlib, sys
+sys.path.insert(0, {str(tmp_path / 'resources')!r})
+for absent in ("wmr_cosim", "numpy"):
+    try:
+        importlib.import_module(absent)
+    except ImportError:
+        pass
+    else:
+        raise SystemExit(absent + " should not be importable here")
+mod = importlib.import_module({module!r})
+cls = [c for c in vars(mod).values() if isinstance(c, type) and c.__module__ == {module!r}][0]
+s = cls(instance_name="iso")
+s.setup_experiment(0.0)
+s.enter_initialization_mode()
+s.exit_initialization_mode()
+for k in range(20):
+    assert s.do_step(k * 0.1, 0.1)
+print("ok", len(s.vars))
+"""
+    out = subprocess.run([sys.executable, "-I", "-S", "-c", script], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.startswith("ok")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_readme_interface_tables_are_current(name):
+    assert readme.readme_path(name).read_text() == readme.expected_readme(name)
+
+
+def test_build_skips_what_is_up_to_date(tmp_path):
+    first = build_fmu("disturbance", tmp_path)
+    assert first.built
+    assert not build_fmu("disturbance", tmp_path).built
+    assert build_fmu("disturbance", tmp_path, force=True).built
+    first.path.write_bytes(b"not an fmu")
+    assert build_fmu("disturbance", tmp_path).built
+    assert validate_fmu(str(first.path)) == []
+    assert [p.name for p in tmp_path.iterdir()] == ["wmr_disturbance.fmu"]  # no partial files left

@@ -1,0 +1,53 @@
+"""Interface of the PI-FC FMU: one PI-fuzzy controller with its reference filter (Fig. 4)."""
+
+from ...core import paper_case
+from ...core.pifc import PIFCParameters
+from ..interface import calculated_parameter, integer_parameter, parameter, real_input, real_output
+
+__all__ = ["MODEL_NAME", "DESCRIPTION", "VARIABLES", "core_parameters", "calculated"]
+
+MODEL_NAME = "wmr_pifc"
+DESCRIPTION = (
+    "PI-fuzzy controller with integration of the control signal and reference filter (Fig. 4), "
+    "tuned by the Extended Symmetrical Optimum method (12), (18), (19). Samples its inputs at the "
+    "start of each communication step, which must equal the sampling period h; the output u read "
+    "after doStep(t_k, h) is u_k, held over the step. Units of r, y, u are those of the loop "
+    "(C-1: m/s; C-2: rad)."
+)
+
+VARIABLES = (
+    real_input("r", 0.0, "1", "reference input r, unfiltered (v_r for C-1, theta_r for C-2)"),
+    real_input("y", 0.0, "1", "controlled output y (v for C-1, theta for C-2)"),
+    real_output("u", "1", "control signal u_k = u_{k-1} + du_k", "discrete"),
+    real_output("r_f", "1", "filtered reference r~_k", "discrete"),
+    real_output("e", "1", "control error e_k = r~_k - y_k", "discrete"),
+    parameter("beta", paper_case.BETA, "1", "ESO design parameter beta > 1 (Fig. 5 covers 1 < beta < 20)"),
+    parameter("T_sigma", paper_case.T_SIGMA, "s", "time constant of the nominal plant H_p (2), > 0"),
+    parameter("k_p", paper_case.K_P, "1", "gain of the nominal plant H_p (2), > 0"),
+    parameter("h", paper_case.H, "s", "sampling period, 0 < h < 2 T_c; the communication step must equal it"),
+    parameter("B_e", paper_case.B_E1, "1", "scale factor of the error e, > 0 (C-1: 0.3, C-2: 0.45)"),
+    parameter("m", paper_case.M, "1", "output singleton PS/NS at +-m B_du; 0 < m < n < p < 2"),
+    parameter("n", paper_case.N, "1", "output singleton PM/NM at +-n B_du"),
+    parameter("p", paper_case.P, "1", "output singleton PB/NB at +-p B_du"),
+    integer_parameter("mode", 0, 0, 1, "0: PI-fuzzy controller; 1: linear PI (17)"),
+    integer_parameter("ref_filter", paper_case.REF_FILTER, 0, 2, "reference filter: 0 none, 1 eq. (15), 2 eq. (16)"),
+    calculated_parameter("K_P", "1", "proportional gain of the digital PI (18)"),
+    calculated_parameter("K_I", "1", "integral gain of the digital PI (18)"),
+    calculated_parameter("lambda", "1", "lambda = K_I / K_P (18)"),
+    calculated_parameter("B_de", "1", "scale factor of the error increment, lambda B_e (19)"),
+    calculated_parameter("B_du", "1", "scale factor of the control increment, K_I B_e (19)"),
+)
+
+
+def core_parameters(values):
+    """:class:`PIFCParameters` from a dict of parameter values (validates them)."""
+    return PIFCParameters(
+        beta=values["beta"], T_sigma=values["T_sigma"], k_p=values["k_p"], h=values["h"], B_e=values["B_e"],
+        m=values["m"], n=values["n"], p=values["p"], mode=int(values["mode"]), ref_filter=int(values["ref_filter"]),
+    )
+
+
+def calculated(params):
+    """The calculated parameters of :data:`VARIABLES` for ``params``."""
+    t = params.tuning
+    return {"K_P": t.K_P, "K_I": t.K_I, "lambda": t.lam, "B_de": t.B_de, "B_du": t.B_du}

@@ -1,0 +1,72 @@
+"""Interface of the planner FMU: reference trajectory (10) and outer loop (3)-(6)."""
+
+from ...core import paper_case
+from ...core.errors import require_integer_range
+from ...core.planner import INCREMENT_BACKWARD, PlannerParameters
+from ...core.potential_field import Source
+from ..interface import integer_parameter, parameter, real_input, real_output
+
+__all__ = ["MODEL_NAME", "DESCRIPTION", "MAX_OBSTACLES", "VARIABLES", "core_parameters"]
+
+MODEL_NAME = "wmr_planner"
+MAX_OBSTACLES = 8
+DESCRIPTION = (
+    "Planner of Fig. 3: the reference trajectory follows the unit direction of an artificial "
+    "potential field (8)-(10) at the reference speed; the outer loop CB-xp, CB-yp (3), (4) and the "
+    "blocks (5), (6) give the references v_r and theta_r of the inner loops. Samples its inputs at "
+    "the start of each communication step, which must equal h. Stops with an error when the "
+    "tracking error exceeds max_tracking_error (the outer loop diverged)."
+)
+
+
+def _obstacle_slots():
+    slots = []
+    for j in range(1, MAX_OBSTACLES + 1):
+        ob = paper_case.OBSTACLES[j - 1] if j <= len(paper_case.OBSTACLES) else Source(0.0, 0.0, 0.0)
+        slots += [
+            parameter(f"obs{j}_x", ob.x, "m", f"x of obstacle {j} (used when n_obstacles >= {j})"),
+            parameter(f"obs{j}_y", ob.y, "m", f"y of obstacle {j}"),
+            parameter(f"obs{j}_q", ob.q, "m2/s", f"strength of obstacle {j}, > 0 (repulsive)"),
+        ]
+    return tuple(slots)
+
+
+VARIABLES = (
+    real_input("x", paper_case.START[0], "m", "robot position x, from the plant"),
+    real_input("y", paper_case.START[1], "m", "robot position y, from the plant"),
+    real_input("theta", paper_case.initial_heading(), "rad", "robot heading, from the plant (unwraps theta_r)"),
+    real_output("x_r", "m", "reference position x_r,k", "discrete"),
+    real_output("y_r", "m", "reference position y_r,k", "discrete"),
+    real_output("v_r", "m/s", "reference of the velocity loop (5)", "discrete"),
+    real_output("theta_r", "rad", "reference of the angle loop (6), on the branch nearest theta", "discrete"),
+    real_output("e_x", "m", "tracking error e_x = x_r - x", "discrete"),
+    real_output("e_y", "m", "tracking error e_y = y_r - y", "discrete"),
+    parameter("x_start", paper_case.START[0], "m", "start of the reference trajectory, x"),
+    parameter("y_start", paper_case.START[1], "m", "start of the reference trajectory, y"),
+    parameter("x_goal", paper_case.GOAL.x, "m", "goal, x"),
+    parameter("y_goal", paper_case.GOAL.y, "m", "goal, y"),
+    parameter("q_goal", paper_case.GOAL.q, "m2/s", "strength of the goal, < 0 (attractive)"),
+    parameter("speed", paper_case.SPEED, "m/s", "reference speed V along the field (10), > 0"),
+    parameter("eps_x", paper_case.EPS, "m", "largest accepted |e_x| before the correction branch of (3), > 0"),
+    parameter("eps_y", paper_case.EPS, "m", "largest accepted |e_y| before the correction branch of (4), > 0"),
+    parameter("h", paper_case.H, "s", "sampling period, > 0; the communication step must equal it"),
+    parameter("max_tracking_error", paper_case.MAX_TRACKING_ERROR, "m",
+              "the run stops with an error when sqrt(e_x^2 + e_y^2) exceeds this, > 0"),
+    integer_parameter("increment", INCREMENT_BACKWARD, 0, 1,
+                      "reference increment in (3), (4): 0 x_r,k - x_r,k-1; 1 x_r,k+1 - x_r,k"),
+    integer_parameter("n_obstacles", len(paper_case.OBSTACLES), 0, MAX_OBSTACLES, "number of obstacle slots used"),
+) + _obstacle_slots()
+
+
+def core_parameters(values):
+    """:class:`PlannerParameters` from a dict of parameter values (validates them)."""
+    n = require_integer_range("n_obstacles", values["n_obstacles"], 0, MAX_OBSTACLES)
+    obstacles = tuple(
+        Source(values[f"obs{j}_x"], values[f"obs{j}_y"], values[f"obs{j}_q"]) for j in range(1, n + 1)
+    )
+    return PlannerParameters(
+        x_start=values["x_start"], y_start=values["y_start"], x_goal=values["x_goal"], y_goal=values["y_goal"],
+        q_goal=values["q_goal"], speed=values["speed"], eps_x=values["eps_x"], eps_y=values["eps_y"],
+        h=values["h"], max_tracking_error=values["max_tracking_error"], obstacles=obstacles,
+        increment=int(values["increment"]),
+    )

@@ -1,0 +1,33 @@
+"""Slave of the planner FMU: forwards to :class:`wmr_cosim.core.planner.OuterLoop`."""
+
+from wmr_cosim.components.fmi2 import Fmi2Slave
+from wmr_cosim.components.planner_fmu import interface
+from wmr_cosim.core.planner import OuterLoop
+
+
+class WmrPlanner(Fmi2Slave):
+    MODEL_NAME = interface.MODEL_NAME
+    VARIABLES = interface.VARIABLES
+    description = interface.DESCRIPTION
+
+    def parameters_changed(self):
+        self.x_r = float(self.x_start)
+        self.y_r = float(self.y_start)
+
+    def initialize(self):
+        params = interface.core_parameters(self.parameter_values())
+        self.loop = OuterLoop(params)
+        self.loop.initialize(self.x, self.y, self.theta)
+        self.h = params.h
+        self._publish()
+
+    def step(self, current_time, step_size):
+        self.require_sampling_period(step_size, self.h)
+        self.loop.step(current_time, self.x, self.y, self.theta)
+        self._publish()
+
+    def _publish(self):
+        loop = self.loop
+        self.x_r, self.y_r, self.v_r, self.theta_r, self.e_x, self.e_y = (
+            loop.x_r, loop.y_r, loop.v_r, loop.theta_r, loop.e_x, loop.e_y
+        )

@@ -1,0 +1,1 @@
+"""The plant FMU: model (1) of the wheeled mobile robot."""
