@@ -1,0 +1,294 @@
+"""The design diagrams of Fig. 5: performance indices of the ESO loop versus beta.
+
+For each beta, from (13) and (14) (T_sigma = 1, the indices being normalised):
+
+* ``overshoot_pct``, sigma_1 (%): peak of the unit step response above its final value;
+* ``settling_time``, t_s / T_sigma: the time after which the response stays inside
+  +-band of its final value;
+* ``first_settling_time``, t_1 / T_sigma: the first time it enters that band;
+* ``phase_margin_deg``, phi_r (deg): phase margin of the open loop (14).
+
+The step response is that of ``H_RF(s) H(s)`` from the *unfiltered* reference, with
+the reference filter chosen (none, (15) or (16)); the phase margin is that of (14)
+whatever the filter, since the filter is outside the loop.
+
+The response is sampled with python-control on a grid fine against the fastest pole
+and long enough for the slowest one to decay far inside the band; the band crossings
+and the peak are then refined on the exact response
+``y(t) = C int_0^t exp(A tau) d tau B + D`` (a matrix exponential), so the indices do
+not depend on the grid.
+"""
+
+import math
+from collections import namedtuple
+from dataclasses import dataclass
+
+import control
+import numpy as np
+from scipy.linalg import expm
+from scipy.optimize import brentq, minimize_scalar
+
+from ..core.errors import ParameterError, require_finite, require_integer_range
+from ..core.reference_filter import GOLDEN_RATIO_SQUARED, REF_FILTER_16, REF_FILTER_NAMES
+from .loops import (BETA_DIAGRAM_MAX, filter_kind, filtered_closed_loop, open_loop_14,
+                    require_design_beta)
+from .output import new_figure, write_results
+
+__all__ = [
+    "DEFAULT_BAND",
+    "BETA_MIN_DEFAULT",
+    "BETA_MIN_DEFAULT_16",
+    "DESIGN_COLUMNS",
+    "StepIndices",
+    "PerformanceIndices",
+    "Fig5Diagrams",
+    "require_band",
+    "step_indices",
+    "performance_indices",
+    "beta_grid",
+    "design_diagrams",
+    "plot_design",
+    "write_design",
+]
+
+DEFAULT_BAND = 0.02
+BETA_MIN_DEFAULT = 1.05
+BETA_MIN_DEFAULT_16 = 2.65  # first beta of the grid with (16), which needs beta > 2.618
+DESIGN_COLUMNS = ("beta", "overshoot_pct", "settling_time", "first_settling_time", "phase_margin_deg")
+
+# Grid of the sampled response: steps per time constant of the fastest pole, decades
+# of decay of the slowest mode beyond the band, and a bound on the samples.
+_STEPS_PER_FASTEST = 20.0
+_EXTRA_DECAY = 12.0
+_MAX_SAMPLES = 200_000
+_ROUND_OFF = 1e-10  # relative excess over the final value below which there is no overshoot
+
+_LOG_TICKS = (1, 2, 3, 5, 7, 10, 15, 20, 30, 50, 70, 100, 150, 200, 300, 500, 700, 1000, 2000, 5000)
+
+StepIndices = namedtuple("StepIndices", "overshoot_pct settling_time first_settling_time peak_time peak final_value")
+StepIndices.__doc__ = (
+    "Indices of a unit step response: overshoot (%), settling time t_s, first settling "
+    "time t_1, time and value of the peak (times in the unit of the system), final value."
+)
+
+PerformanceIndices = namedtuple("PerformanceIndices", DESIGN_COLUMNS)
+PerformanceIndices.__doc__ = (
+    "The Fig. 5 indices at one beta: sigma_1 (%), t_s / T_sigma, t_1 / T_sigma, phi_r (deg)."
+)
+
+
+def require_band(band):
+    """Return ``float(band)``; raise unless ``0 < band < 1`` (0.02 is 2 %)."""
+    band = require_finite("band", band)
+    if not 0.0 < band < 1.0:
+        raise ParameterError(f"band = {band:g} is not allowed: it must satisfy 0 < band < 1 (0.02 is +-2 %)")
+    return band
+
+
+def _exact_step(sys):
+    """``t -> y(t)``: the exact unit step response of the state-space system ``sys``."""
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    n = A.shape[0]
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = A
+    M[:n, n] = B[:, 0]
+
+    def y(t):
+        return float(C[0] @ expm(M * t)[:n, n] + D[0, 0])
+
+    return y
+
+
+def step_indices(sys, band=DEFAULT_BAND):
+    """Overshoot, settling time and first settling time of the unit step response.
+
+    Parameters
+    ----------
+    sys : control.LTI
+        A stable continuous-time SISO system with a non-zero DC gain.
+    band : float
+        Half-width of the settling band, relative to the final value (0.02 = +-2 %).
+
+    Returns
+    -------
+    StepIndices
+        ``first_settling_time`` is the first time ``|y - y_final| <= band |y_final|``,
+        ``settling_time`` the time after which this holds for good; the overshoot is
+        ``100 (y_peak - y_final) / y_final``, 0 for a response that never passes
+        its final value.
+    """
+    band = require_band(band)
+    sys = control.ss(sys)
+    poles = np.linalg.eigvals(np.asarray(sys.A, dtype=float))
+    if not np.all(poles.real < 0.0):
+        raise ParameterError("the system is not stable: its step response does not settle")
+    final = float(np.real(control.dcgain(sys)))
+    y_exact = _exact_step(sys)
+    tolerance = band * abs(final)
+
+    def outside(t):
+        return abs(y_exact(t) - final) - tolerance
+
+    slowest = float(np.min(-poles.real))
+    fastest = float(np.max(np.abs(poles)))
+    t_end = (math.log(1.0 / band) + _EXTRA_DECAY) / slowest
+    while True:
+        n = min(_MAX_SAMPLES, int(math.ceil(t_end * fastest * _STEPS_PER_FASTEST)) + 1)
+        T = np.linspace(0.0, t_end, max(n, 2001))
+        y = control.step_response(sys, T=T).outputs
+        out = np.abs(y - final) > tolerance
+        if not out[-(len(T) // 10):].any():
+            break
+        t_end *= 2.0  # a slow mode with a large residue: look further
+
+    inside = np.flatnonzero(~out)
+    i = inside[0]
+    t_1 = 0.0 if i == 0 else brentq(outside, T[i - 1], T[i], xtol=1e-12)
+    j = np.flatnonzero(out)
+    t_s = 0.0 if j.size == 0 else brentq(outside, T[j[-1]], T[j[-1] + 1], xtol=1e-12)
+
+    k = int(np.argmax(y))
+    if 0 < k < len(T) - 1:
+        res = minimize_scalar(lambda t: -y_exact(t), bounds=(T[k - 1], T[k + 1]),
+                              method="bounded", options={"xatol": 1e-10})
+        t_peak, peak = float(res.x), -float(res.fun)
+    else:
+        t_peak, peak = float(T[k]), float(y[k])
+    excess = (peak - final) / abs(final)
+    overshoot = 100.0 * excess if excess > _ROUND_OFF else 0.0  # a monotone response: no overshoot
+    return StepIndices(overshoot, t_s, t_1, t_peak, peak, final)
+
+
+def performance_indices(beta, ref_filter="none", band=DEFAULT_BAND):
+    """The four Fig. 5 indices at one ``beta`` for the reference filter ``ref_filter``.
+
+    Parameters
+    ----------
+    beta : float
+        1 < beta <= 20; with filter (16), beta > 2.618.
+    ref_filter : {"none", "15", "16"} or {0, 1, 2}
+        The reference filter before the loop (13).
+    band : float
+        Settling band relative to the final value (0.02 = +-2 %).
+
+    Returns
+    -------
+    PerformanceIndices
+        Times normalised by T_sigma; phase margin of (14) in degrees.
+
+    Examples
+    --------
+    >>> p = performance_indices(4.0)
+    >>> round(p.overshoot_pct, 1), round(p.phase_margin_deg, 2)
+    (43.4, 36.87)
+    """
+    beta = require_design_beta(beta, allow_max=True)
+    s = step_indices(filtered_closed_loop(ref_filter, beta, 1.0), band)
+    _, pm, _, _ = control.margin(open_loop_14(beta, 1.0))
+    return PerformanceIndices(beta, s.overshoot_pct, s.settling_time, s.first_settling_time, float(pm))
+
+
+def beta_grid(beta_min=None, beta_max=BETA_DIAGRAM_MAX, points=200, ref_filter="none"):
+    """A geometric grid of beta values for the diagrams.
+
+    Parameters
+    ----------
+    beta_min : float or None
+        First value, > 1.  ``None`` starts at 1.05, or at 2.65 with filter (16),
+        which exists only for beta > 2.618; an explicit ``beta_min <= 2.618`` with
+        (16) is refused.
+    beta_max : float
+        Last value, beta_min < beta_max <= 20 (the diagrams stop at 20).
+    points : int
+        Number of values, 2..10000.
+    ref_filter : {"none", "15", "16"} or {0, 1, 2}
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    kind = filter_kind(ref_filter)
+    if beta_min is None:
+        beta_min = BETA_MIN_DEFAULT_16 if kind == REF_FILTER_16 else BETA_MIN_DEFAULT
+    beta_min = require_design_beta(beta_min, name="beta_min")
+    beta_max = require_design_beta(beta_max, allow_max=True, name="beta_max")
+    if kind == REF_FILTER_16 and not beta_min > GOLDEN_RATIO_SQUARED:
+        raise ParameterError(
+            f"beta_min = {beta_min:g} is not allowed with reference filter (16): (16) exists only for "
+            f"beta > {GOLDEN_RATIO_SQUARED:.4f} (leave beta_min out to start at {BETA_MIN_DEFAULT_16:g})"
+        )
+    if not beta_min < beta_max:
+        raise ParameterError(f"beta_min = {beta_min:g} is not allowed: it must be < beta_max = {beta_max:g}")
+    points = require_integer_range("points", points, 2, 10000)
+    return np.geomspace(beta_min, beta_max, points)
+
+
+@dataclass(frozen=True)
+class Fig5Diagrams:
+    """The Fig. 5 indices on a grid of beta: one array per column of ``design.csv``."""
+
+    ref_filter: str
+    band: float
+    beta: np.ndarray
+    overshoot_pct: np.ndarray
+    settling_time: np.ndarray
+    first_settling_time: np.ndarray
+    phase_margin_deg: np.ndarray
+
+    def columns(self):
+        """The arrays by column name, in the order of :data:`DESIGN_COLUMNS`."""
+        return {name: getattr(self, name) for name in DESIGN_COLUMNS}
+
+
+def design_diagrams(betas, ref_filter="none", band=DEFAULT_BAND):
+    """Compute the Fig. 5 diagrams at the values ``betas``: return a :class:`Fig5Diagrams`.
+
+    See :func:`performance_indices` for the parameters and :func:`beta_grid` for a grid.
+    """
+    kind = filter_kind(ref_filter)
+    band = require_band(band)
+    rows = np.array([performance_indices(b, kind, band) for b in np.asarray(betas, dtype=float)])
+    return Fig5Diagrams(REF_FILTER_NAMES[kind], band, *rows.T)
+
+
+def _filter_title(ref_filter):
+    return {"none": "no reference filter", "15": "reference filter (15)", "16": "reference filter (16)"}[ref_filter]
+
+
+def plot_design(diagrams):
+    """The four Fig. 5 curves on a 2 x 2 grid, beta on a logarithmic axis: return the figure."""
+    fig, axes = new_figure(2, 2)
+    pct = f"{100 * diagrams.band:g} %"
+    panels = (
+        ("overshoot_pct", r"overshoot $\sigma_1$ (%)"),
+        ("settling_time", rf"settling time $t_s/T_\Sigma$ (band $\pm${pct})"),
+        ("first_settling_time", rf"first settling time $t_1/T_\Sigma$ (band $\pm${pct})"),
+        ("phase_margin_deg", r"phase margin $\varphi_r$ (deg), of (14)"),
+    )
+    lo, hi = diagrams.beta[0], diagrams.beta[-1]
+    ticks = [lo] + [t for t in (1.5, 2, 3, 4, 5, 7, 10, 15, 20) if 1.15 * lo < t <= hi]
+    for ax, (name, label) in zip(axes.flat, panels):
+        ax.plot(diagrams.beta, getattr(diagrams, name), color="C0")
+        ax.set_xscale("log")
+        ax.minorticks_off()
+        if name == "settling_time":  # t_s grows without bound as beta -> 1: logarithmic axis
+            ax.set_yscale("log")
+            values = diagrams.settling_time
+            yt = [v for v in _LOG_TICKS if values.min() / 1.05 <= v <= values.max() * 1.05]
+            ax.set_yticks(yt, [f"{v:g}" for v in yt])
+            ax.minorticks_off()
+        ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
+        ax.set_xlim(lo, hi)
+        ax.set_xlabel(r"$\beta$")
+        ax.set_ylabel(label)
+        if name == "overshoot_pct":
+            ax.set_ylim(bottom=0.0, top=max(1.0, 1.05 * float(np.max(diagrams.overshoot_pct))))
+        ax.grid(True, alpha=0.4)
+    fig.suptitle(rf"Fig. 5: performance indices of the ESO loop (13), (14) versus $\beta$, "
+                 f"{_filter_title(diagrams.ref_filter)}")
+    return fig
+
+
+def write_design(out_dir, diagrams):
+    """Write ``design.csv`` and ``design.png`` into ``out_dir``: return their paths."""
+    return write_results(out_dir, "design", diagrams.columns(), plot_design(diagrams))

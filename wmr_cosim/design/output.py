@@ -1,0 +1,56 @@
+"""Result files of the design tools: CSV columns and PNG figures, written atomically.
+
+Figures are drawn on a bare :class:`matplotlib.figure.Figure` (the Agg canvas, no
+display, no pyplot state), and both kinds of file go through
+:func:`wmr_cosim.fileio.atomic_write`, so a failed run never leaves a partial file.
+"""
+
+import csv
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from ..fileio import atomic_write, ensure_output_dir
+
+__all__ = ["write_columns_csv", "new_figure", "save_figure", "write_results"]
+
+
+def write_columns_csv(path, columns):
+    """Write ``columns`` (a dict name -> 1-D array, all of one length) as a CSV file.
+
+    Numbers are written with 12 significant digits, so they read back to the
+    precision of the computation that matters for the diagrams and the tests.
+    """
+    names = list(columns)
+    data = np.column_stack([np.asarray(columns[k], dtype=float) for k in names])
+    with atomic_write(path, "w", encoding="utf-8", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(names)
+        w.writerows([f"{v:.12g}" for v in row] for row in data)
+    return path
+
+
+def new_figure(rows, cols, width=10.0, height=7.0):
+    """A figure with a ``rows`` x ``cols`` grid of axes: return ``(fig, axes)``."""
+    fig = Figure(figsize=(width, height), layout="constrained")
+    axes = fig.subplots(rows, cols, squeeze=False)
+    return fig, axes
+
+
+def save_figure(path, fig, dpi=120):
+    """Save ``fig`` as PNG at ``path``, atomically."""
+    with atomic_write(path, "wb") as f:
+        fig.savefig(f, format="png", dpi=dpi)
+    return path
+
+
+def write_results(out_dir, stem, columns, fig):
+    """Create ``out_dir`` and write ``stem.csv`` (the columns) and ``stem.png`` (the figure) in it.
+
+    Returns
+    -------
+    (csv_path, png_path) : tuple of pathlib.Path
+    """
+    out = Path(ensure_output_dir(out_dir))
+    return write_columns_csv(out / f"{stem}.csv", columns), save_figure(out / f"{stem}.png", fig)
