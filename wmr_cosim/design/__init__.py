@@ -7,14 +7,16 @@ python-control for the loops and their responses.
 * :mod:`.loops`: plant (2), PI (11), closed loop (13), open loop (14), filters (15), (16).
 * :mod:`.tuning`: steps 3, 6 and 7 of section III as a calculator.
 * :mod:`.fig5`: overshoot, settling times and phase margin versus beta (Fig. 5).
+* :mod:`.sensitivity`: the closed loop (24) and its four sensitivity models (25), (26).
 * :mod:`.output`: CSV and PNG files, written atomically.
 
 Everything public in these modules (their ``__all__``) is importable from here.
 """
 
-from . import fig5, loops, tuning
+from . import fig5, loops, sensitivity, tuning
 from .fig5 import *  # noqa: F401,F403
 from .loops import *  # noqa: F401,F403
+from .sensitivity import *  # noqa: F401,F403
 from .tuning import *  # noqa: F401,F403
 
-__all__ = [*tuning.__all__, *loops.__all__, *fig5.__all__]
+__all__ = [*tuning.__all__, *loops.__all__, *fig5.__all__, *sensitivity.__all__]
