@@ -1,5 +1,182 @@
-"""Subcommands of ``wmr-cosim``: design."""
+"""Subcommands of ``wmr-cosim``: tune, design, sensitivity (the controller design tools).
+
+This module only parses and prints; the work is in :mod:`wmr_cosim.design`.
+"""
+
+import argparse
+import json
+import textwrap
+
+from . import add_command
+
+__all__ = ["add_commands"]
+
+
+def _parser(subparsers, name, func, help, description, epilog):
+    p = add_command(subparsers, name, func, help, description=textwrap.fill(description, 79))
+    p.epilog = epilog
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
+    return p
 
 
 def add_commands(subparsers):
-    pass
+    _add_tune(subparsers)
+    _add_design(subparsers)
+    _add_sensitivity(subparsers)
+
+
+# --- tune ---------------------------------------------------------------------------------
+
+
+def _add_tune(subparsers):
+    p = _parser(
+        subparsers, "tune", _tune,
+        "the development steps of section III: ESO tuning (12), digital PI (18), fuzzy scales (19)",
+        "Compute the PI-fuzzy controller of one loop from the plant (2) and the design choices: "
+        "k_c, T_c by the ESO method (12) (step 3); K_P, K_I, lambda of the quasi-continuous digital "
+        "PI (18) (step 6); B_de, B_du by modal equivalence (19) and the output singleton positions "
+        "(step 7).",
+        "example (the paper's velocity loop, section IV):\n"
+        "  wmr-cosim tune --beta 4 --t-sigma 1 --k-p 1 --h 0.1 --b-e 0.3\n"
+        "  -> K_P 0.49375, K_I 0.0125, lambda 0.0253165, B_de 0.00759494, B_du 0.00375\n"
+        "     (the paper prints 0.4938, 0.0125, 0.0253, 0.0076, 0.0037)",
+    )
+    p.add_argument("--beta", type=float, required=True, metavar="B",
+                   help="ESO design parameter, 1 < B < 20 (the range of the Fig. 5 diagrams; step 2)")
+    p.add_argument("--t-sigma", type=float, required=True, metavar="T",
+                   help="plant time constant T_sigma of (2), in s, > 0")
+    p.add_argument("--k-p", type=float, required=True, metavar="K", help="plant gain k_p of (2), > 0")
+    p.add_argument("--h", type=float, required=True, metavar="H",
+                   help="sampling period, in s, 0 < H < 2 T_c = 2 B T (step 5)")
+    p.add_argument("--b-e", type=float, required=True, metavar="BE",
+                   help="scale B_e of the input e of the fuzzy block, > 0, in the unit of e (step 7)")
+    p.add_argument("--m", type=float, default=0.8, metavar="M",
+                   help="singleton position m, 0 < m < n < p < 2 (default 0.8, as in section IV)")
+    p.add_argument("--n", type=float, default=1.2, metavar="N", help="singleton position n (default 1.2)")
+    p.add_argument("--p", type=float, default=1.4, metavar="P", help="singleton position p (default 1.4)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object (keys k_c, T_c, K_P, K_I, lambda, B_de, B_du, singletons) "
+                        "instead of the table")
+
+
+def _tune(args):
+    from ..design.tuning import development_steps
+
+    steps = development_steps(args.beta, args.t_sigma, args.k_p, args.h, args.b_e, args.m, args.n, args.p)
+    if args.json:
+        print(json.dumps(steps.as_dict()))
+    else:
+        print("PI-fuzzy controller, development steps 3, 6 and 7 of section III")
+        print(steps.table())
+
+
+# --- design -------------------------------------------------------------------------------
+
+
+def _add_design(subparsers):
+    p = _parser(
+        subparsers, "design", _design,
+        "the Fig. 5 design diagrams: overshoot, settling times, phase margin versus beta",
+        "Compute the performance indices of Fig. 5 from (13) and (14) on a geometric grid of beta "
+        "and write DIR/design.csv (columns beta, overshoot_pct, settling_time, first_settling_time, "
+        "phase_margin_deg) and DIR/design.png (the four curves). The step response indices are those "
+        "of H_RF(s) H(s), from the unfiltered reference through the chosen reference filter; times are "
+        "normalised by T_sigma (t_s / T_sigma, t_1 / T_sigma). The phase margin is that of the open loop "
+        "(14) whatever the filter, which is outside the loop.",
+        "examples:\n"
+        "  wmr-cosim design --out out/design                 # no filter, beta from 1.05 to 20\n"
+        "  wmr-cosim design --out out/d15 --filter 15 --band 0.05\n"
+        "  wmr-cosim design --out out/d16 --filter 16        # starts at beta = 2.65: (16) needs beta > 2.618",
+    )
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
+    p.add_argument("--beta-min", type=float, default=None, metavar="B",
+                   help="first beta, > 1 (default 1.05; with --filter 16 default 2.65, and a value <= 2.618 "
+                        "is refused since (16) exists only for beta > 2.618)")
+    p.add_argument("--beta-max", type=float, default=20.0, metavar="B",
+                   help="last beta, <= 20 where the diagrams stop (default 20)")
+    p.add_argument("--points", type=int, default=200, metavar="N",
+                   help="number of beta values, geometric spacing, 2..10000 (default 200)")
+    p.add_argument("--filter", choices=("none", "15", "16"), default="none",
+                   help="reference filter before the loop: none, (15) 1/(1 + beta T s), or (16) (default none)")
+    p.add_argument("--band", type=float, default=0.02, metavar="F",
+                   help="settling band, relative to the final value, 0 < F < 1 (default 0.02, i.e. +-2 %%)")
+
+
+def _design(args):
+    from ..design.fig5 import BETA_MIN_DEFAULT_16, beta_grid, design_diagrams, write_design
+
+    betas = beta_grid(args.beta_min, args.beta_max, args.points, args.filter)
+    if args.filter == "16" and args.beta_min is None:
+        print(f"note: with reference filter (16) the grid starts at beta = {BETA_MIN_DEFAULT_16:g} "
+              "((16) exists only for beta > 2.618)")
+    diagrams = design_diagrams(betas, args.filter, args.band)
+    csv_path, png_path = write_design(args.out, diagrams)
+    print(f"beta from {betas[0]:g} to {betas[-1]:g}, {len(betas)} points, reference filter {args.filter}, "
+          f"band +-{100 * args.band:g} %")
+    if betas[0] <= 4.0 <= betas[-1]:
+        from ..design.fig5 import performance_indices
+
+        q = performance_indices(4.0, args.filter, args.band)
+        print(f"at beta = 4: overshoot {q.overshoot_pct:.2f} %, t_s/T_sigma {q.settling_time:.3f}, "
+              f"t_1/T_sigma {q.first_settling_time:.3f}, phase margin {q.phase_margin_deg:.2f} deg")
+    print(f"wrote {csv_path}")
+    print(f"wrote {png_path}")
+
+
+# --- sensitivity --------------------------------------------------------------------------
+
+
+def _add_sensitivity(subparsers):
+    p = _parser(
+        subparsers, "sensitivity", _sensitivity,
+        "the sensitivity models of section V: output sensitivity to k_p or T_sigma after a step",
+        "Simulate the closed loop (24) (continuous PI tuned by (12) on the nominal plant) after a unit "
+        "step of the reference (d = 0) or of the disturbance (r = 0), with the sensitivity model "
+        "lambda' = A lambda + A_alpha x0 + B_alpha u with respect to alpha = k_p or T_sigma ((25), (26) "
+        "and the three other sets of docs/sensitivity.md). Writes DIR/sensitivity.csv (columns time in s, "
+        "y the nominal output, sigma = dy/dalpha, lambda_1..lambda_3 = dx_j/dalpha; with --delta also "
+        "y_predicted = y + sigma delta alpha0 and y_perturbed, the true output with alpha0 (1 + delta)) "
+        "and DIR/sensitivity.png.",
+        "examples:\n"
+        "  wmr-cosim sensitivity --param k_p --input reference --out out/s1          # the paper's (26)\n"
+        "  wmr-cosim sensitivity --param T_sigma --input disturbance --delta 0.2 --out out/s4",
+    )
+    p.add_argument("--param", choices=("k_p", "T_sigma"), required=True,
+                   help="the plant parameter alpha of the sensitivity functions")
+    p.add_argument("--input", choices=("reference", "disturbance"), required=True,
+                   help="unit step of the reference r (d = 0) or of the disturbance d (r = 0)")
+    p.add_argument("--beta", type=float, default=4.0, metavar="B", help="ESO design parameter, 1 < B < 20 (default 4)")
+    p.add_argument("--t-sigma", type=float, default=1.0, metavar="T",
+                   help="nominal plant time constant T_sigma0, in s, > 0 (default 1)")
+    p.add_argument("--k-p", type=float, default=1.0, metavar="K", help="nominal plant gain k_p0, > 0 (default 1)")
+    p.add_argument("--stop-time", type=float, default=None, metavar="S",
+                   help="end of the response, in s (default 10 B T, i.e. 40 s for the defaults)")
+    p.add_argument("--points", type=int, default=2001, metavar="N",
+                   help="number of time points from 0 to the stop time, 2..1000000 (default 2001)")
+    p.add_argument("--delta", type=float, default=None, metavar="D",
+                   help="relative change of alpha for the first-order prediction, > -1 (0.2 is +20 %%); "
+                        "adds y_predicted and y_perturbed and prints the largest prediction error")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
+
+
+def _sensitivity(args):
+    import numpy as np
+
+    from ..design.sensitivity import NominalLoop, sensitivity_response, write_sensitivity
+
+    loop = NominalLoop(args.beta, args.t_sigma, args.k_p)
+    r = sensitivity_response(loop, args.param, args.input, args.stop_time, args.points, args.delta)
+    csv_path, png_path = write_sensitivity(args.out, r)
+    i = int(np.argmax(np.abs(r.sigma)))
+    print(f"{args.input} step, alpha = {args.param} (nominal {loop.nominal(args.param):g}), "
+          f"beta = {loop.beta:g}, T_sigma0 = {loop.T_sigma0:g} s, k_p0 = {loop.k_p0:g}")
+    print(f"largest |sigma| = {abs(r.sigma[i]):.6g} at t = {r.time[i]:.4g} s")
+    if r.delta is not None:
+        error, change = r.prediction_error(), r.perturbation()
+        share = f" ({100 * error / change:.1f} % of it)" if change > 0 else ""
+        print(f"delta = {r.delta:+g}: largest change of y, max |y_perturbed - y| = {change:.6g}; "
+              f"largest first-order prediction error, max |y_predicted - y_perturbed| = {error:.6g}{share}")
+        if not r.perturbed_stable:
+            print(f"note: the loop with {args.param} = {loop.nominal(args.param) * (1 + r.delta):g} is unstable")
+    print(f"wrote {csv_path}")
+    print(f"wrote {png_path}")
