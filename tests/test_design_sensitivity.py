@@ -147,10 +147,15 @@ def test_defaults_and_columns_without_delta():
     assert abs(long.sigma[-1]) < 1e-6 * np.max(np.abs(long.sigma))
 
 
-def test_a_perturbation_that_destabilises_the_loop_is_flagged():
-    """T_sigma above beta T_sigma0 puts the crossover phase below -180 deg."""
-    r = sensitivity_response(NominalLoop(), "T_sigma", "reference", delta=4.0)
-    assert not r.perturbed_stable
+@pytest.mark.parametrize("beta", [2.0, 4.0, 9.0])
+def test_a_perturbation_that_destabilises_the_loop_is_flagged(beta):
+    """Routh on (24): s^3 + s^2/T + g s + g/(beta T0) is stable iff T_sigma < beta T_sigma0, for any k_p."""
+    loop = NominalLoop(beta=beta)
+    below = sensitivity_response(loop, "T_sigma", "reference", points=11, delta=0.99 * beta - 1)
+    above = sensitivity_response(loop, "T_sigma", "reference", points=11, delta=1.01 * beta - 1)
+    assert below.perturbed_stable and not above.perturbed_stable
+    assert sensitivity_response(loop, "k_p", "disturbance", points=11, delta=50.0).perturbed_stable
+    assert sensitivity_response(loop, "k_p", "disturbance", points=11, delta=-0.99).perturbed_stable
 
 
 @pytest.mark.parametrize("kwargs, message", [
