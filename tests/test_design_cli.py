@@ -124,6 +124,13 @@ def test_output_folder_that_is_a_file_is_refused(capsys, tmp_path):
     assert_one_line_error(status, out, err, "exists and is not a folder")
 
 
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs a folder where no file can be created")
+def test_output_folder_that_cannot_hold_files_is_refused(capsys):
+    status, out, err = run(capsys, ["sensitivity", "--param", "k_p", "--input", "reference", "--points", "5",
+                                    "--out", "/proc"])
+    assert_one_line_error(status, out, err, "--out /proc: cannot write")
+
+
 def test_sensitivity_with_a_prediction(capsys, tmp_path):
     status, out, err = run(capsys, ["sensitivity", "--param", "k_p", "--input", "reference", "--delta", "0.2",
                                     "--points", "401", "--out", str(tmp_path)])

@@ -56,7 +56,7 @@ BETA_MIN_DEFAULT = 1.05
 BETA_MIN_DEFAULT_16 = 2.65  # first beta of the grid with (16), which needs beta > 2.618
 DESIGN_COLUMNS = ("beta", "overshoot_pct", "settling_time", "first_settling_time", "phase_margin_deg")
 
-# Grid of the sampled response: steps per time constant of the fastest pole, decades
+# Grid of the sampled response: steps per time constant of the fastest pole, e-folds
 # of decay of the slowest mode beyond the band, and a bound on the samples.
 _STEPS_PER_FASTEST = 20.0
 _EXTRA_DECAY = 12.0
@@ -115,7 +115,7 @@ def step_indices(sys, band=DEFAULT_BAND):
         ``first_settling_time`` is the first time ``|y - y_final| <= band |y_final|``,
         ``settling_time`` the time after which this holds for good; the overshoot is
         ``100 (y_peak - y_final) / y_final``, 0 for a response that never passes
-        its final value.
+        its final value (its "peak" is then the last sample of the grid).
     """
     band = require_band(band)
     sys = control.ss(sys)

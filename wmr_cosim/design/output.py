@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from ..core.errors import UserError
 from ..fileio import atomic_write, ensure_output_dir
 
 __all__ = ["write_columns_csv", "new_figure", "save_figure", "write_results"]
@@ -53,4 +54,7 @@ def write_results(out_dir, stem, columns, fig):
     (csv_path, png_path) : tuple of pathlib.Path
     """
     out = Path(ensure_output_dir(out_dir))
-    return write_columns_csv(out / f"{stem}.csv", columns), save_figure(out / f"{stem}.png", fig)
+    try:
+        return write_columns_csv(out / f"{stem}.csv", columns), save_figure(out / f"{stem}.png", fig)
+    except OSError as e:  # a folder that cannot hold files: the user's to fix, not a bug
+        raise UserError(f"--out {out}: cannot write {stem}.csv and {stem}.png there ({e.strerror})") from None

@@ -225,11 +225,17 @@ class SensitivityResponse:
         Sensitivity functions lambda_1..3 (25); ``lambdas[0]`` is sigma.
     states : ndarray, shape (3, N)
         Nominal states x1, x2, x3.
+    response : control.TimeResponseData
+        The python-control response of :func:`sensitivity_system`: outputs y, sigma;
+        states x1, x2, x3, lambda_1, lambda_2, lambda_3.
     delta : float or None
         Relative parameter change of the prediction, alpha = alpha0 (1 + delta).
     y_predicted, y_perturbed : ndarray or None
         First-order prediction ``y0 + sigma delta alpha0`` and the true output of (24)
         with alpha0 (1 + delta), when ``delta`` is given.
+    perturbed_stable : bool or None
+        Whether (24) with alpha0 (1 + delta) is stable; when it is not, the
+        prediction has nothing to predict.
     """
 
     loop: NominalLoop
@@ -240,6 +246,7 @@ class SensitivityResponse:
     sigma: np.ndarray
     lambdas: np.ndarray
     states: np.ndarray
+    response: control.TimeResponseData
     delta: float = None
     y_predicted: np.ndarray = None
     y_perturbed: np.ndarray = None
@@ -328,7 +335,8 @@ def sensitivity_response(loop, param, input="reference", stop_time=None, points=
             y_perturbed=control.forced_response(perturbed[:, col], T=T, U=U).outputs,
             perturbed_stable=bool(np.all(np.linalg.eigvals(perturbed.A).real < 0.0)),
         )
-    return SensitivityResponse(loop, param, input, resp.time, y, sigma, resp.states[3:], resp.states[:3], **extra)
+    return SensitivityResponse(loop, param, input, resp.time, y, sigma, resp.states[3:], resp.states[:3], resp,
+                               **extra)
 
 
 _PARAM_TEX = {"k_p": r"k_p", "T_sigma": r"T_\Sigma"}
