@@ -69,3 +69,13 @@ def test_bad_values_are_refused(kwargs, message):
     args = dict(beta=4.0, T_sigma=1.0, k_p=1.0, h=0.1, B_e=0.3) | kwargs
     with pytest.raises(ParameterError, match=message):
         development_steps(**args)
+
+
+@pytest.mark.parametrize("module", ["tuning", "fig5", "sensitivity", "loops"])
+def test_docstring_examples_hold(module):
+    """The Examples sections a notebook user copies must give what they show."""
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(f"wmr_cosim.design.{module}"), optionflags=doctest.ELLIPSIS)
+    assert result.failed == 0

@@ -20,6 +20,7 @@ def _parser(subparsers, name, func, help, description, epilog):
 
 
 def add_commands(subparsers):
+    """Register tune, design and sensitivity on the ``wmr-cosim`` subparsers."""
     _add_tune(subparsers)
     _add_design(subparsers)
     _add_sensitivity(subparsers)
