@@ -4,6 +4,7 @@ import ctypes
 
 import pytest
 from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
@@ -15,6 +16,20 @@ def fmu_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("fmus")
     build_all(out)
     return out
+
+
+class FMU2TrackedSlave(FMU2Slave):  # fmpy picks the FMI version by the class name prefix
+    """fmpy's FMU2Slave that remembers whether a call returned fmi2Fatal."""
+
+    fatal = False
+
+    def _call(self, fname, *args):
+        try:
+            return super()._call(fname, *args)
+        except FMICallException as e:
+            if e.status >= 4:
+                self.fatal = True
+            raise
 
 
 class Host:
@@ -40,7 +55,7 @@ class Host:
             self._unzipped[fmu] = (extract(fmu, unzipdir=str(self.tmp / f"u{len(self._unzipped)}")),
                                    read_model_description(fmu))
         unzipdir, md = self._unzipped[fmu]
-        slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
+        slave = FMU2TrackedSlave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
                           instanceName=name)
         slave.instantiate(loggingOn=True, callbacks=self.callbacks)
         slave.vr = {v.name: v.valueReference for v in md.modelVariables}
@@ -59,10 +74,11 @@ class Host:
         return "\n".join(m for _, _, m in self.messages)
 
     def close(self):
-        # Only fmi2FreeInstance is safe after a fatal status (pythonfmu drops the Python
-        # object then, and any other call on it crashes the process).
+        # After fmi2Fatal a pythonfmu instance has already released its Python objects;
+        # any further call, fmi2FreeInstance included, would release them again.
         for s in self._slaves:
-            s.freeInstance()
+            if not s.fatal:
+                s.freeInstance()
 
 
 @pytest.fixture

@@ -91,3 +91,18 @@ def test_divergence_is_reported_with_time_and_error():
 def test_bad_parameters_are_refused_by_name(kwargs, name):
     with pytest.raises(ParameterError, match=rf"^{name} = .* not allowed"):
         PlannerParameters(**kwargs)
+
+
+@pytest.mark.parametrize("increment", [INCREMENT_BACKWARD, INCREMENT_FORWARD])
+def test_off_line_and_on_line_references_give_the_same_samples(increment):
+    """SPEC section 3: precomputing the reference at initialization changes nothing."""
+    params = PlannerParameters(increment=increment)
+    on_line, off_line = OuterLoop(params), OuterLoop(params)
+    off_line.precompute()
+    assert len(off_line._xs) > 9000  # the whole path, to the goal
+    for k in range(10000):  # past the goal at about k = 9620
+        x_r, y_r = reference_points(0)[0] if k == 0 else (on_line.x_r, on_line.y_r)
+        a = on_line.step(0.1 * k, x_r, y_r, 0.4)
+        b = off_line.step(0.1 * k, x_r, y_r, 0.4)
+        assert a == b and (on_line.x_r, on_line.y_r) == (off_line.x_r, off_line.y_r)
+    assert (off_line.x_r, off_line.y_r) == (P.x_goal, P.y_goal)

@@ -62,7 +62,8 @@ class Fmi2Slave(_PythonFmuSlave):
         self.start_time = 0.0
         self.initialized = False
         self._specs = {}
-        self._accessors = {}
+        self._get_real = {}
+        self._set_real = {}
         inputs = []
         for spec in self.VARIABLES:
             self._specs[spec.name] = spec
@@ -130,7 +131,8 @@ class Fmi2Slave(_PythonFmuSlave):
             self._report(e)
             raise
         self.initialized = True
-        self._accessors.clear()  # parameters become read-only
+        self._get_real.clear()
+        self._set_real.clear()  # parameters become read-only
 
     def do_step(self, current_time, step_size):
         try:
@@ -146,17 +148,27 @@ class Fmi2Slave(_PythonFmuSlave):
             raise
         return True
 
-    def get_real(self, vrs):
-        return self._accessor("get", "Real", vrs)()
+    # One cache per call kind, keyed by the value references: one lookup per FMI call.
 
-    def get_integer(self, vrs):
-        return self._accessor("get", "Integer", vrs)()
+    def get_real(self, vrs):
+        key = tuple(vrs)
+        accessor = self._get_real.get(key)
+        if accessor is None:
+            accessor = self._get_real[key] = self._make_accessor("get", "Real", key)
+        return accessor()
 
     def set_real(self, vrs, values):
-        self._accessor("set", "Real", vrs)(values)
+        key = tuple(vrs)
+        accessor = self._set_real.get(key)
+        if accessor is None:
+            accessor = self._set_real[key] = self._make_accessor("set", "Real", key)
+        accessor(values)
+
+    def get_integer(self, vrs):
+        return self._make_accessor("get", "Integer", tuple(vrs))()
 
     def set_integer(self, vrs, values):
-        self._accessor("set", "Integer", vrs)(values)
+        self._make_accessor("set", "Integer", tuple(vrs))(values)
 
     # -- internals ----------------------------------------------------------------------
 
@@ -167,7 +179,7 @@ class Fmi2Slave(_PythonFmuSlave):
 
     def _report(self, error):
         text = str(error) or type(error).__name__
-        self.log(f"{self.instance_name}: {text}", Fmi2Status.error)
+        self.log(text, Fmi2Status.error)
 
     def _calculated_getter(self, name):
         def getter():
@@ -178,19 +190,14 @@ class Fmi2Slave(_PythonFmuSlave):
 
         return getter
 
-    def _accessor(self, kind, type_name, vrs):
-        key = (kind, type_name, tuple(vrs))
-        accessor = self._accessors.get(key)
-        if accessor is None:
-            try:
-                accessor = self._make_accessor(kind, type_name, key[2])
-            except Exception as e:
-                self._report(e)
-                raise
-            self._accessors[key] = accessor
-        return accessor
-
     def _make_accessor(self, kind, type_name, vrs):
+        try:
+            return self._build_accessor(kind, type_name, vrs)
+        except Exception as e:
+            self._report(e)
+            raise
+
+    def _build_accessor(self, kind, type_name, vrs):
         specs = []
         for vr in vrs:
             var = self.vars.get(vr)

@@ -13,6 +13,9 @@ made with it.  ``increment = 1`` takes the motion over the coming sample,
 unwrapped to the branch nearest the robot's heading (theta is continuous, atan2 is
 not); when v_r is zero theta_r keeps its last value.
 
+The reference may be computed off-line (:meth:`OuterLoop.precompute`, as in the
+paper) or on-line, sample by sample; both give the same samples.
+
 The correction branch e/h is an outer-loop gain of 1/h and can destabilise the
 loop (SPEC section 3).  The planner therefore stops with :class:`TrackingError`,
 naming the time and the error, once ``sqrt(e_x^2 + e_y^2)`` passes
@@ -22,6 +25,7 @@ Standard library only: this module travels inside the planner FMU.
 """
 
 import math
+from array import array
 from dataclasses import dataclass
 
 from .errors import ParameterError, TrackingError, require_finite, require_positive
@@ -38,6 +42,9 @@ __all__ = [
 
 INCREMENT_BACKWARD = 0  # dx_r,k = x_r,k - x_r,k-1
 INCREMENT_FORWARD = 1  # dx_r,k = x_r,k+1 - x_r,k
+
+# Most reference samples computed ahead at initialization (the rest follow on-line).
+MAX_PRECOMPUTED = 1_000_000
 
 # A start or goal closer than this to a singular point of the field is refused (m).
 SINGULARITY_DISTANCE = 1e-6
@@ -130,8 +137,10 @@ class OuterLoop:
         self.reference = ReferenceTrajectory(
             params.sources, (params.x_start, params.y_start), (params.x_goal, params.y_goal), params.speed, params.h
         )
+        self._xs = array("d", [params.x_start])  # reference samples x_r,0, x_r,1, ...
+        self._ys = array("d", [params.y_start])
+        self._k = 0
         self._forward = params.increment == INCREMENT_FORWARD
-        self._previous = (params.x_start, params.y_start)
         self._inv_h = 1.0 / params.h
         self.x_r = params.x_start
         self.y_r = params.y_start
@@ -146,20 +155,44 @@ class OuterLoop:
         self.e_y = self.y_r - y
         self.theta_r = nearest_branch(self.theta_r, theta)
 
+    def precompute(self, n_samples=MAX_PRECOMPUTED):
+        """Compute the reference off-line, as the paper does: up to ``n_samples`` samples or the goal."""
+        self._extend(min(n_samples, MAX_PRECOMPUTED))
+
+    def _extend(self, k):
+        """Make sure sample k exists unless the reference has stopped (goal or stagnation point)."""
+        ref = self.reference
+        xs, ys = self._xs, self._ys
+        while len(xs) <= k and not (ref.at_goal or ref.stalled):
+            x, y = ref.advance()
+            xs.append(x)
+            ys.append(y)
+
+    def reference_point(self, k):
+        """The reference sample (x_r,k, y_r,k); it stays at the goal once there."""
+        xs = self._xs
+        if k >= len(xs):
+            self._extend(k)
+            if k >= len(xs):
+                return xs[-1], self._ys[-1]
+        return xs[k], self._ys[k]
+
     def step(self, t, x, y, theta):
         """One sample at time ``t`` from the robot's pose; returns (v_r, theta_r)."""
         p = self.params
-        ref = self.reference
-        x_r = ref.x
-        y_r = ref.y
-        x_next, y_next = ref.advance()
+        k = self._k
+        self._k = k + 1
+        x_r, y_r = self.reference_point(k)
         if self._forward:
-            dx = x_next - x_r
-            dy = y_next - y_r
+            x_n, y_n = self.reference_point(k + 1)
+            dx = x_n - x_r
+            dy = y_n - y_r
+        elif k:
+            x_p, y_p = self.reference_point(k - 1)
+            dx = x_r - x_p
+            dy = y_r - y_p
         else:
-            dx = x_r - self._previous[0]
-            dy = y_r - self._previous[1]
-            self._previous = (x_r, y_r)
+            dx = dy = 0.0
         e_x = x_r - x
         e_y = y_r - y
         error = math.hypot(e_x, e_y)

@@ -10,8 +10,8 @@ so that u1 -> v and u2 -> theta are H_pi(s) = k_pi / (s (1 + T_sigma_i s))  (2).
 The inputs are held constant over a step (zero-order hold).  The two linear
 sub-systems are then integrated exactly; x and y are the integrals of
 v(t) cos(theta(t)) and v(t) sin(theta(t)) with v(t) and theta(t) known in closed
-form, computed by composite Gauss-Legendre quadrature on sub-intervals short
-against the time constants and the turning rate.  A step of any length is
+form, computed by composite Gauss-Legendre quadrature (three or five points) on
+sub-intervals short against the time constants and the turning rate.  A step of any length is
 therefore as accurate as many short ones.
 
 Standard library only: this module travels inside the plant FMU.
@@ -34,18 +34,24 @@ __all__ = [
 PlantState = namedtuple("PlantState", "x y theta v a_v omega")
 PlantState.__doc__ = "State of model (1): position (m), heading (rad), speed (m/s), acceleration (m/s2), turn rate (rad/s)."
 
-# Five-point Gauss-Legendre rule mapped to [0, 1]: (node, weight).
-_GL_ROOTS = (
+# Gauss-Legendre rules on [-1, 1] as (node, weight), mapped to [0, 1] below.
+_GL5 = (
     (-0.9061798459386640, 0.2369268850561891),
     (-0.5384693101056831, 0.4786286704993665),
     (0.0, 0.5688888888888889),
     (0.5384693101056831, 0.4786286704993665),
     (0.9061798459386640, 0.2369268850561891),
 )
-GAUSS_LEGENDRE_01 = tuple(((1.0 + xi) / 2.0, w / 2.0) for xi, w in _GL_ROOTS)
+_GL3 = ((-0.7745966692414834, 5.0 / 9.0), (0.0, 8.0 / 9.0), (0.7745966692414834, 5.0 / 9.0))
+GAUSS_LEGENDRE_5 = tuple(((1.0 + xi) / 2.0, w / 2.0) for xi, w in _GL5)
+GAUSS_LEGENDRE_3 = tuple(((1.0 + xi) / 2.0, w / 2.0) for xi, w in _GL3)
 
-# Largest sub-interval, as a fraction of the fastest time scale of the integrand.
+# Sub-intervals are at most this long against the fastest time scale of the integrand,
+# and short ones (below _SHORT) take the three-point rule: its error, of order
+# (L rate)^6 / 6!, stays below 1e-12 relative there, as the five-point rule's does on
+# the longer ones.
 _SUBINTERVAL_SCALE = 0.25
+_SHORT = 0.1
 
 
 @dataclass(frozen=True)
@@ -118,6 +124,7 @@ class WheeledMobileRobot:
         rate = max(1.0 / T1, 1.0 / T2, abs(w0), abs(U2))
         n_sub = max(1, math.ceil(dt * rate / _SUBINTERVAL_SCALE))
         length = dt / n_sub
+        rule = GAUSS_LEGENDRE_3 if length * rate <= _SHORT else GAUSS_LEGENDRE_5
         expm1 = math.expm1
         cos = math.cos
         sin = math.sin
@@ -125,7 +132,7 @@ class WheeledMobileRobot:
         sy = 0.0
         for i in range(n_sub):
             s0 = i * length
-            for c, w in GAUSS_LEGENDRE_01:
+            for c, w in rule:
                 s = s0 + c * length
                 v = v0 + U1 * s - b1 * expm1(-s / T1)
                 th = theta0 + U2 * s - b2 * expm1(-s / T2)

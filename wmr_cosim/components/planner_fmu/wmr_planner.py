@@ -17,6 +17,7 @@ class WmrPlanner(Fmi2Slave):
     def initialize(self):
         params = interface.core_parameters(self.parameter_values())
         self.loop = OuterLoop(params)
+        self.loop.precompute()  # off-line, as in the paper; the stepping loop only reads it
         self.loop.initialize(self.x, self.y, self.theta)
         self.h = params.h
         self._publish()
