@@ -5,7 +5,7 @@ import ctypes
 import pytest
 from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Fatal)
 
 from wmr_cosim.components.build import build_all, fmu_path
 
@@ -59,10 +59,14 @@ class Host:
         return "\n".join(m for _, _, m in self.messages)
 
     def close(self):
-        # Only fmi2FreeInstance is safe after a fatal status (pythonfmu drops the Python
-        # object then, and any other call on it crashes the process).
+        # After a fatal status no call is safe on a pythonfmu 0.7 instance, fmi2FreeInstance
+        # included: the error path already released the slave's Python objects and the
+        # destructor releases them again (a use after free that crashes the process or not,
+        # depending on the heap).  Such instances are left to the process exit.
+        fatal = {instance for instance, status, _ in self.messages if status == fmi2Fatal}
         for s in self._slaves:
-            s.freeInstance()
+            if s.instanceName not in fatal:
+                s.freeInstance()
 
 
 @pytest.fixture
