@@ -1,0 +1,111 @@
+"""Parsing SSP documents safely and checking them against the official SSP 1.0 XML schemas.
+
+The schemas are the normative XSD files of the Modelica Association Project SSP as
+fmpy ships them (``fmpy/ssp/schema``); each is compiled once per process.  Every
+problem is reported as a :class:`~wmr_cosim.core.errors.UserError` of one line that
+names the document, the line and what is wrong, e.g.
+``paper.ssp: SystemStructure.ssd line 12: Element '{...}Foo': This element is not expected.``
+
+Note that SSD 1.0 admits any content (``processContents="lax"``) inside annotations and
+inside ``ssd:ParameterValues``, so an inline ``ssv:ParameterSet`` must be checked
+separately against the SSV schema: :func:`check` accepts an element as well as a
+whole document, and keeps the line numbers of the enclosing document.
+"""
+
+import functools
+import os
+
+from lxml import etree
+
+from ..core.errors import UserError
+
+__all__ = [
+    "SSD_SCHEMA",
+    "SSV_SCHEMA",
+    "schema_dir",
+    "schema",
+    "errors",
+    "check",
+    "parse",
+]
+
+SSD_SCHEMA = "SystemStructureDescription.xsd"
+SSV_SCHEMA = "SystemStructureParameterValues.xsd"
+
+
+def schema_dir():
+    """The folder holding the SSP 1.0 XSD files shipped with fmpy."""
+    import fmpy.ssp
+
+    return os.path.join(os.path.dirname(fmpy.ssp.__file__), "schema")
+
+
+@functools.lru_cache(maxsize=None)
+def schema(name):
+    """The compiled :class:`lxml.etree.XMLSchema` of ``name`` (:data:`SSD_SCHEMA` or :data:`SSV_SCHEMA`).
+
+    Compiled on first use and kept for the life of the process.
+    """
+    return etree.XMLSchema(etree.parse(os.path.join(schema_dir(), name)))
+
+
+def errors(document, name):
+    """The schema violations of ``document`` (an element or element tree) against schema ``name``.
+
+    Returns
+    -------
+    list of (int, str)
+        ``(line, message)`` of each violation, in document order; empty when valid.
+    """
+    validator = schema(name)
+    if validator.validate(document):
+        return []
+    return [(entry.line, " ".join(entry.message.split())) for entry in validator.error_log]
+
+
+def check(document, name, where, error=UserError):
+    """Raise ``error`` (:class:`UserError` by default) unless ``document`` is valid against schema ``name``.
+
+    Parameters
+    ----------
+    document : lxml.etree._Element or lxml.etree._ElementTree
+        The document, or one element of it (checked as if it were the root).
+    name : str
+        :data:`SSD_SCHEMA` or :data:`SSV_SCHEMA`.
+    where : str
+        How the message names the document, e.g. ``"paper.ssp: SystemStructure.ssd"``.
+    error : type, optional
+        The exception class to raise; a writer checking its own output passes ValueError.
+
+    Raises
+    ------
+    UserError
+        With the first violation (line and message) and the number of further ones.
+    """
+    found = errors(document, name)
+    if found:
+        line, message = found[0]
+        more = len(found) - 1
+        tail = f" (and {more} further error{'s' if more > 1 else ''})" if more else ""
+        raise error(f"{where} line {line}: {message}{tail}")
+
+
+def _parser():
+    # Untrusted input: no entity expansion, no DTD loading, no network access.
+    return etree.XMLParser(resolve_entities=False, load_dtd=False, no_network=True)
+
+
+def _syntax_error(where, error):
+    message = " ".join(str(error.msg).split())
+    return UserError(f"{where} line {error.lineno}: not well-formed XML: {message}")
+
+
+def parse(path, where):
+    """Parse the XML file ``path``; the root element, or :class:`UserError` naming ``where``."""
+    try:
+        return etree.parse(os.fspath(path), _parser()).getroot()
+    except etree.XMLSyntaxError as e:
+        raise _syntax_error(where, e) from None
+    except OSError as e:
+        raise UserError(f"{where}: cannot read the file ({e.strerror or e})") from None
+
