@@ -7,6 +7,7 @@ import pytest
 from fmpy.ssp.ssd import read_ssd
 from lxml import etree
 
+from wmr_cosim.cli import main
 from wmr_cosim.components.build import build_all, fmu_path
 from wmr_cosim.components.pifc_fmu import interface as pifc_interface
 from wmr_cosim.components.plant_fmu import interface as plant_interface
@@ -156,3 +157,18 @@ def test_missing_fmu_is_a_user_error(out, tmp_path):
     with pytest.raises(UserError) as e:
         write_paper_case(copy)
     assert str(e.value) == f"{fmu_path(copy, 'planner')}: no such FMU; build the FMUs first (wmr-cosim build)"
+
+
+def test_build_command_writes_the_ssp_then_keeps_it(tmp_path, capsys):
+    assert main(["build", "--out", str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 5 and lines[-1] == f"wrote {tmp_path / 'paper_case.ssp'}"
+    assert read_structure(tmp_path / "paper_case.ssp") == paper_case_structure()
+    assert main(["build", "--out", str(tmp_path)]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == f"up to date {tmp_path / 'paper_case.ssp'}"
+
+
+def test_build_help_mentions_the_ssp(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert "build the FMUs and the paper-case SSP" in capsys.readouterr().out

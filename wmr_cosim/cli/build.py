@@ -1,4 +1,4 @@
-"""``wmr-cosim build``: the four FMUs into a folder."""
+"""``wmr-cosim build``: the four FMUs and the paper-case SSP into a folder."""
 
 from . import add_command
 from ..fileio import ensure_output_dir
@@ -9,9 +9,10 @@ __all__ = ["add_commands"]
 def add_commands(subparsers):
     p = add_command(
         subparsers, "build", build,
-        help="build the FMUs wmr_plant, wmr_pifc, wmr_planner, wmr_disturbance",
-        description="Build the four FMI 2.0 co-simulation FMUs with pythonfmu into --out. "
-        "FMUs that are up to date are kept.",
+        help="build the FMUs and the paper-case SSP",
+        description="Build the four FMI 2.0 co-simulation FMUs wmr_plant, wmr_pifc, wmr_planner, "
+        "wmr_disturbance with pythonfmu into --out, and the SSP 1.0 archive paper_case.ssp of the "
+        "system of Fig. 3 holding them. Files that are up to date are kept.",
     )
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     p.add_argument("--force", action="store_true", help="rebuild even what is up to date")
@@ -19,8 +20,11 @@ def add_commands(subparsers):
 
 def build(args):
     from ..components.build import build_all
+    from ..ssp.paper_case import write_paper_case
 
     out = ensure_output_dir(args.out)
-    for result in build_all(out, force=args.force):
+    results = build_all(out, force=args.force)
+    results.append(write_paper_case(out, force=args.force))
+    for result in results:
         print(f"{'wrote' if result.built else 'up to date'} {result.path}")
     return 0
