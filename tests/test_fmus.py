@@ -245,3 +245,10 @@ def test_build_skips_what_is_up_to_date(tmp_path):
     assert build_fmu("disturbance", tmp_path).built
     assert validate_fmu(str(first.path)) == []
     assert [p.name for p in tmp_path.iterdir()] == ["wmr_disturbance.fmu"]  # no partial files left
+
+
+def test_large_finite_inputs_are_not_mistaken_for_non_finite(fmu_dir, host):
+    s = host.instantiate(fmu_path(fmu_dir, "pifc"), "C-1")
+    set_(s, r=1.5e308, y=-1.5e308)  # finite, though their difference is not
+    s.doStep(0.0, 0.1)
+    assert get(s, "u")[0] == pytest.approx(1.4 * get(s, "B_du")[0])  # saturated fuzzy block

@@ -26,7 +26,7 @@ def test_feedforward_branch_uses_the_reference_increment():
     pts = reference_points(3)
     for k in range(3):
         x_r, y_r = pts[k]
-        v_r, theta_r = loop.step(k * 0.1, x_r - 0.01, y_r + 0.02, 0.4)
+        _, _, v_r, theta_r, _, _ = loop.step(k * 0.1, x_r - 0.01, y_r + 0.02, 0.4)
         assert (loop.x_r, loop.y_r) == (x_r, y_r)
         assert (loop.e_x, loop.e_y) == pytest.approx((0.01, -0.02))
         if k == 0:
@@ -42,7 +42,7 @@ def test_feedforward_branch_uses_the_reference_increment():
 def test_forward_increment_looks_one_sample_ahead():
     loop = OuterLoop(PlannerParameters(increment=INCREMENT_FORWARD))
     pts = reference_points(1)
-    v_r, theta_r = loop.step(0.0, *pts[0], 0.4)
+    _, _, v_r, theta_r, _, _ = loop.step(0.0, *pts[0], 0.4)
     dx, dy = pts[1][0] - pts[0][0], pts[1][1] - pts[0][1]
     assert v_r == pytest.approx(math.hypot(dx, dy) / 0.1)
     assert theta_r == pytest.approx(math.atan2(dy, dx))
@@ -52,7 +52,8 @@ def test_correction_branch_uses_the_error_over_h():
     """|e_x| > eps_x: x^ = e_x / h (3); y stays on the feed-forward branch (4)."""
     loop = OuterLoop(P)
     x_r, y_r = reference_points(0)[0]
-    v_r, theta_r = loop.step(0.0, x_r - 0.5, y_r, 0.4)
+    _, _, v_r, theta_r, e_x, _ = loop.step(0.0, x_r - 0.5, y_r, 0.4)
+    assert e_x == pytest.approx(0.5)
     assert v_r == pytest.approx(0.5 / 0.1)
     assert theta_r == pytest.approx(0.0)
 
@@ -62,7 +63,7 @@ def test_theta_r_is_unwrapped_near_the_robot_heading():
     assert nearest_branch(-3.1, 3.1) == pytest.approx(-3.1 + 2 * math.pi)
     loop = OuterLoop(P)
     x_r, y_r = reference_points(0)[0]
-    _, theta_r = loop.step(0.0, x_r + 1.0, y_r, 4 * math.pi)  # e_x = -1 m: atan2 gives pi
+    theta_r = loop.step(0.0, x_r + 1.0, y_r, 4 * math.pi)[3]  # e_x = -1 m: atan2 gives pi
     assert theta_r == pytest.approx(5 * math.pi)
 
 
@@ -70,7 +71,7 @@ def test_theta_r_holds_when_v_r_is_zero():
     loop = OuterLoop(P)
     loop.theta_r = 1.234
     x_r, y_r = reference_points(0)[0]
-    v_r, theta_r = loop.step(0.0, x_r, y_r, 0.0)
+    _, _, v_r, theta_r, _, _ = loop.step(0.0, x_r, y_r, 0.0)
     assert v_r == 0.0 and theta_r == 1.234
 
 

@@ -90,3 +90,17 @@ def test_one_long_step_equals_many_short_ones(inputs, omega0):
 def test_bad_parameters_are_refused_by_name(field, value):
     with pytest.raises(ParameterError, match=field):
         PlantParameters(**{field: value})
+
+
+def test_extreme_rates_cost_bounded_work(monkeypatch):
+    """A tiny time constant or a huge turn rate does not make one step take forever:
+    the quadrature stops at MAX_SUBINTERVALS sub-intervals (counted by its exp evaluations)."""
+    from wmr_cosim.core import plant
+
+    calls = []
+    real = math.expm1
+    monkeypatch.setattr(plant.math, "expm1", lambda x: calls.append(x) or real(x))
+    robot = WheeledMobileRobot(PlantParameters(1.0, 1e12, 1e-12, 1.0), PlantState(0, 0, 0, 1.0, 0, 0))
+    s = robot.advance(0.5, 1.0, 0.0, 0.0, 0.1)
+    assert 2 * 5 * plant.MAX_SUBINTERVALS <= len(calls) <= 2 * 5 * plant.MAX_SUBINTERVALS + 2
+    assert all(math.isfinite(v) for v in s)

@@ -19,7 +19,6 @@ import contextlib
 import hashlib
 import html
 import json
-import os
 import re
 import shutil
 import sys
@@ -28,7 +27,10 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["COMPONENTS", "Component", "BuildResult", "build_fmu", "build_all", "fmu_path", "fingerprint_of"]
+from ..fileio import atomic_write
+
+__all__ = ["COMPONENTS", "Component", "BuildResult", "build_fmu", "build_all", "fmu_path", "fingerprint_of", "fingerprint_in",
+           "FINGERPRINT_MEMBER"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent.parent  # wmr_cosim/
 FINGERPRINT_MEMBER = "resources/wmr_cosim_build.json"
@@ -118,7 +120,7 @@ def fingerprint_of(stage_dir, component):
     return digest.hexdigest()
 
 
-def _fingerprint_in(fmu):
+def fingerprint_in(fmu):
     try:
         with zipfile.ZipFile(fmu) as z:
             return json.loads(z.read(FINGERPRINT_MEMBER))["fingerprint"]
@@ -177,7 +179,7 @@ def build_fmu(name, out_dir, force=False):
         stage_dir.mkdir()
         slave = _stage(component, stage_dir)
         fingerprint = fingerprint_of(stage_dir, component)
-        if not force and target.exists() and _fingerprint_in(target) == fingerprint:
+        if not force and target.exists() and fingerprint_in(target) == fingerprint:
             return BuildResult(target, built=False)
         doc_dir = tmp / "documentation"
         _documentation(component, doc_dir)
@@ -193,15 +195,8 @@ def build_fmu(name, out_dir, force=False):
         with zipfile.ZipFile(partial, "a") as z:
             z.writestr(FINGERPRINT_MEMBER, json.dumps({"fingerprint": fingerprint}) + "\n")
         out_dir.mkdir(parents=True, exist_ok=True)
-        fd, part_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=out_dir)
-        os.close(fd)
-        try:
-            shutil.copyfile(partial, part_name)
-            os.replace(part_name, target)
-        except BaseException:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(part_name)
-            raise
+        with atomic_write(target, "wb") as f, open(partial, "rb") as source:
+            shutil.copyfileobj(source, f)
     return BuildResult(target, built=True)
 
 

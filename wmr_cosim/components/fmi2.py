@@ -85,7 +85,13 @@ class Fmi2Slave(_PythonFmuSlave):
                 nested=False,
             )
         self._input_names = tuple(inputs)
-        self._get_inputs = operator.attrgetter(*inputs) if len(inputs) > 1 else None
+        if len(inputs) > 1:
+            self._input_values = operator.attrgetter(*inputs)
+        elif inputs:
+            name = inputs[0]
+            self._input_values = lambda slave: (getattr(slave, name),)
+        else:
+            self._input_values = lambda slave: ()
         self.parameters_changed()
 
     # -- to be provided by each component -------------------------------------------
@@ -136,9 +142,13 @@ class Fmi2Slave(_PythonFmuSlave):
 
     def do_step(self, current_time, step_size):
         try:
-            if self._input_names and not math.isfinite(sum(self._input_values())):
+            # A sum is finite when every term is (the sum of large finite terms may overflow: look closer).
+            if not math.isfinite(sum(self._input_values(self))):
                 bad = [n for n in self._input_names if not math.isfinite(getattr(self, n))]
-                raise StepRefused(f"input {bad[0]} = {getattr(self, bad[0])!r} at t = {current_time:g} s is not finite")
+                if bad:
+                    raise StepRefused(
+                        f"input {bad[0]} = {getattr(self, bad[0])!r} at t = {current_time:g} s is not finite"
+                    )
             self.step(current_time, step_size)
         except StepRefused as e:
             self._report(e)
@@ -171,11 +181,6 @@ class Fmi2Slave(_PythonFmuSlave):
         self._make_accessor("set", "Integer", tuple(vrs))(values)
 
     # -- internals ----------------------------------------------------------------------
-
-    def _input_values(self):
-        if self._get_inputs is None:
-            return (getattr(self, self._input_names[0]),)
-        return self._get_inputs(self)
 
     def _report(self, error):
         text = str(error) or type(error).__name__

@@ -123,28 +123,52 @@ class FuzzyBlock:
         self.singletons = params.singletons()
         self._half_e = params.B_e / 2.0
         self._half_de = params.B_de / 2.0
+        self._strength = [0.0] * len(OUTPUT_TERMS)
 
     def __call__(self, e, de):
         """Mamdani MAX-MIN inference and centre-of-gravity defuzzification."""
-        i0, mi0, i1, mi1 = _active_terms(e, self._half_e)
-        j0, mj0, j1, mj1 = _active_terms(de, self._half_de)
-        rules = self.rules
-        strength = [0.0] * 7
-        for i, mi in ((i0, mi0), (i1, mi1)):
-            if mi > 0.0:
-                row = rules[i]
-                for j, mj in ((j0, mj0), (j1, mj1)):
-                    if mj > 0.0:
-                        w = mi if mi < mj else mj  # MIN: rule firing strength
-                        k = row[j]
-                        if w > strength[k]:  # MAX: aggregation per output term
-                            strength[k] = w
-        s = self.singletons
+        # The two active terms of each input (i, i+1 and j, j+1), as _active_terms finds them.
+        s = e / self._half_e + 2.0
+        if s <= 0.0:
+            i, a1 = 0, 0.0
+        elif s >= 4.0:
+            i, a1 = 3, 1.0
+        else:
+            i = int(s)
+            a1 = s - i
+        a0 = 1.0 - a1
+        s = de / self._half_de + 2.0
+        if s <= 0.0:
+            j, b1 = 0, 0.0
+        elif s >= 4.0:
+            j, b1 = 3, 1.0
+        else:
+            j = int(s)
+            b1 = s - j
+        b0 = 1.0 - b1
+        row0 = self.rules[i]
+        row1 = self.rules[i + 1]
+        k00, k01, k10, k11 = row0[j], row0[j + 1], row1[j], row1[j + 1]
+        w00 = a0 if a0 < b0 else b0  # MIN: firing strength of each rule
+        w01 = a0 if a0 < b1 else b1
+        w10 = a1 if a1 < b0 else b0
+        w11 = a1 if a1 < b1 else b1
+        strength = self._strength  # all zero between calls
+        if w00 > strength[k00]:  # MAX: aggregation per output term
+            strength[k00] = w00
+        if w01 > strength[k01]:
+            strength[k01] = w01
+        if w10 > strength[k10]:
+            strength[k10] = w10
+        if w11 > strength[k11]:
+            strength[k11] = w11
+        singletons = self.singletons
         num = 0.0
         den = 0.0
-        for k in range(7):
+        for k in (k00, k01, k10, k11):
             w = strength[k]
-            if w:
-                num += w * s[k]
+            if w:  # each term once: it is cleared when counted
+                num += w * singletons[k]
                 den += w
+                strength[k] = 0.0
         return num / den

@@ -178,7 +178,7 @@ class OuterLoop:
         return xs[k], self._ys[k]
 
     def step(self, t, x, y, theta):
-        """One sample at time ``t`` from the robot's pose; returns (v_r, theta_r)."""
+        """One sample at time ``t`` from the robot's pose; returns (x_r, y_r, v_r, theta_r, e_x, e_y)."""
         p = self.params
         k = self._k
         self._k = k + 1
@@ -212,4 +212,4 @@ class OuterLoop:
         self.v_r = v_r
         self.e_x = e_x
         self.e_y = e_y
-        return v_r, self.theta_r
+        return x_r, y_r, v_r, self.theta_r, e_x, e_y

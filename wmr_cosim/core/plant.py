@@ -52,6 +52,9 @@ GAUSS_LEGENDRE_3 = tuple(((1.0 + xi) / 2.0, w / 2.0) for xi, w in _GL3)
 # the longer ones.
 _SUBINTERVAL_SCALE = 0.25
 _SHORT = 0.1
+# Work per step is bounded: past this many sub-intervals (a turn rate or 1/T_sigma of
+# thousands per step) the quadrature resolves the motion no finer.
+MAX_SUBINTERVALS = 10_000
 
 
 @dataclass(frozen=True)
@@ -122,7 +125,7 @@ class WheeledMobileRobot:
         b2 = (w0 - U2) * T2
         # v(s) = v0 + U1 s - b1 (e^{-s/T1} - 1), theta(s) likewise: exact for held inputs.
         rate = max(1.0 / T1, 1.0 / T2, abs(w0), abs(U2))
-        n_sub = max(1, math.ceil(dt * rate / _SUBINTERVAL_SCALE))
+        n_sub = min(MAX_SUBINTERVALS, max(1, math.ceil(dt * rate / _SUBINTERVAL_SCALE)))
         length = dt / n_sub
         rule = GAUSS_LEGENDRE_3 if length * rate <= _SHORT else GAUSS_LEGENDRE_5
         expm1 = math.expm1

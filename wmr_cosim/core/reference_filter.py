@@ -106,6 +106,7 @@ class DiscreteReferenceFilter:
         self.feedthrough = float(feedthrough)
         self.gains = tuple(float(c) for c, _ in sections)
         self.poles = tuple(math.exp(-h / tau) for _, tau in sections)
+        self._sections = tuple((c, a, 1.0 - a) for c, a in zip(self.gains, self.poles))
         self.states = None
 
     def reset(self, r0):
@@ -119,10 +120,12 @@ class DiscreteReferenceFilter:
             self.reset(r)
             states = self.states
         out = self.feedthrough * r
-        for i, (c, a) in enumerate(zip(self.gains, self.poles)):
+        i = 0
+        for c, a, b in self._sections:
             xi = states[i]
             out += c * xi
-            states[i] = a * xi + (1.0 - a) * r
+            states[i] = a * xi + b * r  # b = 1 - a
+            i += 1
         return out
 
 

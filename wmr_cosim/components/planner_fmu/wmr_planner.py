@@ -24,8 +24,9 @@ class WmrPlanner(Fmi2Slave):
 
     def step(self, current_time, step_size):
         self.require_sampling_period(step_size, self.h)
-        self.loop.step(current_time, self.x, self.y, self.theta)
-        self._publish()
+        self.x_r, self.y_r, self.v_r, self.theta_r, self.e_x, self.e_y = self.loop.step(
+            current_time, self.x, self.y, self.theta
+        )
 
     def _publish(self):
         loop = self.loop
