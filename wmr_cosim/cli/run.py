@@ -1,5 +1,123 @@
-"""Subcommands of ``wmr-cosim``: run."""
+"""``wmr-cosim run``: co-simulate an SSP (by default the paper case) and write results and figures."""
+
+import sys
+from pathlib import Path
+
+from . import add_command
+from ..core.errors import SimulationError
+from ..fileio import ensure_output_dir
+
+__all__ = ["add_commands"]
 
 
 def add_commands(subparsers):
-    pass
+    p = add_command(
+        subparsers, "run", run,
+        help="co-simulate an SSP (default: the paper case) and write results.csv, summary.json and figures",
+        description="Co-simulate the system of an SSP 1.0 archive (or a folder with SystemStructure.ssd) with "
+        "the FMUs it contains. Without SSP the paper case is run: its FMUs and paper_case.ssp are built into "
+        "DIR/fmus if needed. Writes DIR/results.csv (time, then <element>.<variable> for every output), "
+        "DIR/summary.json and the paper's Figs. 7-10. Exit status: 0 done, 2 bad input, 3 the simulation "
+        "failed (e.g. the loop diverged; DIR/failure.json says why), 1 internal fault.",
+    )
+    p.add_argument("ssp", nargs="?", metavar="SSP", help="an .ssp archive, a folder with SystemStructure.ssd, "
+                   "or an .ssd file (default: the paper case)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
+    p.add_argument("--stop-time", type=float, metavar="T", help="stop time in s (default: the SSP's DefaultExperiment)")
+    p.add_argument("--step", type=float, metavar="H", help="communication step in s (default: the SSP's master "
+                   "annotation, else the sampling period h of the sampled elements)")
+    p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"),
+                   help="master algorithm (default: the SSP's, else gauss-seidel)")
+    p.add_argument("--order", metavar="E1,E2,...", help="Gauss-Seidel stepping order, every element once "
+                   "(default: derived from the connections: planner, controllers, then plant)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="ELEMENT.PARAMETER=VALUE",
+                   help="override a parameter (or an input's start value) after the SSP's bindings; repeatable")
+    p.add_argument("--bound", type=float, default=None, metavar="B",
+                   help="stop the run as diverged when a signal's magnitude exceeds B (default 1e6)")
+    p.add_argument("--in-process", action="store_true",
+                   help="run the loop of Fig. 3 from the core math, without FMUs (same parameters and columns)")
+    p.add_argument("--no-plots", action="store_true", help="do not write the figures")
+    p.add_argument("--quiet", action="store_true", help="print only errors")
+
+
+def _paper_case(out, quiet):
+    from ..components.build import build_all
+    from ..ssp.paper_case import write_paper_case
+
+    fmus = out / "fmus"
+    fmus.mkdir(exist_ok=True)
+    results = build_all(fmus) + [write_paper_case(fmus)]
+    if not quiet:
+        for r in results:
+            if r.built:
+                print(f"built {r.path}")
+    return results[-1].path
+
+
+class _Progress:
+    """A progress bar on a terminal; nothing otherwise."""
+
+    def __init__(self, enabled):
+        self.bar = None
+        self.enabled = enabled
+
+    def __call__(self, done, total):
+        if not self.enabled:
+            return
+        if self.bar is None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="step", file=sys.stderr, mininterval=0.5, leave=False,
+                            desc="co-simulation")
+        self.bar.update(done - self.bar.n)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run(args):
+    from ..orchestrator.master import DEFAULT_BOUND
+    from ..orchestrator.results import write_failure, write_results
+    from ..orchestrator.simulate import simulate_ssp
+
+    out = ensure_output_dir(args.out)
+    quiet = args.quiet
+    ssp = Path(args.ssp) if args.ssp else _paper_case(out, quiet)
+    order = [s.strip() for s in args.order.split(",")] if args.order else None
+    say = (lambda *a: None) if quiet else print
+
+    def on_ready(system, settings):
+        for w in system.warnings:
+            print(f"warning: {w}", file=sys.stderr)
+        if system.unconnected and not quiet:
+            print("unconnected inputs (keep their start values): "
+                  + ", ".join(".".join(u) for u in system.unconnected), file=sys.stderr)
+        steps = round((settings.stop_time - settings.start_time) / settings.step_size)
+        how = "in process (core math, no FMUs)" if args.in_process else settings.algorithm
+        say(f"{ssp}: {len(system.elements)} elements, {steps} steps of {settings.step_size:g} s, {how}"
+            + (f", order {' '.join(settings.order)}" if settings.algorithm == "gauss-seidel" else ""))
+
+    progress = _Progress(enabled=not quiet and sys.stderr.isatty())
+    try:
+        result = simulate_ssp(ssp, stop_time=args.stop_time, step_size=args.step, algorithm=args.algorithm,
+                              order=order, overrides=args.overrides,
+                              bound=args.bound if args.bound is not None else DEFAULT_BOUND,
+                              progress=progress, in_process=args.in_process, on_ready=on_ready)
+    except SimulationError as error:
+        progress.close()
+        write_failure(error, out, ssp)
+        raise
+    progress.close()
+    summary = write_results(result, out, ssp, in_process=args.in_process)
+    written = [out / "results.csv", out / "summary.json"]
+    if not args.no_plots:
+        from ..orchestrator.plots import write_figures
+
+        written += write_figures(result, out)
+    say("wrote " + ", ".join(str(p) for p in written))
+    if summary["final_distance_to_goal"] is not None:
+        say(f"final distance to goal {summary['final_distance_to_goal']:.4f} m, tracking error max "
+            f"{summary['max_tracking_error']:.4f} m, rms {summary['rms_tracking_error']:.4f} m")
+    say(f"{summary['steps']} steps in {summary['wall_time_s']:.2f} s ({summary['us_per_step']:.1f} us per macro step)")
+    return 0

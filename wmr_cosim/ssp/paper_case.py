@@ -12,7 +12,7 @@ import hashlib
 import json
 from pathlib import Path
 
-from ..components.build import FINGERPRINT_MEMBER, BuildResult, _fingerprint_in, fmu_path
+from ..components.build import FINGERPRINT_MEMBER, BuildResult, fingerprint_in, fmu_path
 from ..components.disturbance_fmu import interface as disturbance_interface
 from ..components.interface import UNITS
 from ..components.pifc_fmu import interface as pifc_interface
@@ -202,7 +202,7 @@ def write_paper_case(out_dir, force=False):
     structure = paper_case_structure()
     target = out_dir / SSP_NAME
     fingerprint = _fingerprint(structure, fmus)
-    if not force and target.is_file() and _fingerprint_in(target) == fingerprint:
+    if not force and target.is_file() and fingerprint_in(target) == fingerprint:
         return BuildResult(target, built=False)
     stamp = (json.dumps({"fingerprint": fingerprint}) + "\n").encode()
     write_ssp(structure, target, {**fmus, FINGERPRINT_MEMBER: stamp})

@@ -1,0 +1,139 @@
+"""``wmr-cosim run`` as a user runs it: a real subprocess, files, exit status, messages."""
+
+import fcntl
+import json
+import os
+import struct
+import subprocess
+import sys
+import termios
+
+import numpy as np
+import pytest
+from matplotlib.image import imread
+
+from wmr_cosim.orchestrator.results import read_results_csv
+
+FIGURES = ["fig7_vector_field.png", "fig8_trajectory.png", "fig9_u1.png", "fig10_u2.png"]
+
+
+def wmr(*args, **kwargs):
+    return subprocess.run([sys.executable, "-m", "wmr_cosim", *map(str, args)], capture_output=True, text=True,
+                          **kwargs)
+
+
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory):
+    """The paper case from scratch, as the README's quick start runs it."""
+    out = tmp_path_factory.mktemp("run")
+    r = wmr("run", "--out", out)
+    return out, r
+
+
+def test_paper_case_from_scratch(paper_run):
+    out, r = paper_run
+    assert r.returncode == 0, r.stderr
+    assert r.stderr == ""  # no progress bar when stderr is not a terminal, no warnings
+    for name in ["results.csv", "summary.json", "fmus/paper_case.ssp", "fmus/wmr_pifc.fmu"] + FIGURES:
+        assert (out / name).is_file(), name
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["final_distance_to_goal"] < 0.05 and summary["max_tracking_error"] < 0.3
+    assert f"final distance to goal {summary['final_distance_to_goal']:.4f} m" in r.stdout
+    times, columns, data = read_results_csv(out / "results.csv")
+    assert times[0] == 0.0 and times[-1] == 1200.0 and len(times) == 12001
+    assert columns[:2] == ["planner.x_r", "planner.y_r"]
+
+
+def test_figures_are_images(paper_run):
+    out, _ = paper_run
+    for name in FIGURES:
+        image = imread(out / name)
+        assert image.ndim == 3 and image.shape[0] > 300 and image.shape[1] > 300
+        assert image.std() > 0.05  # not blank
+
+
+def test_second_run_reuses_the_build(paper_run):
+    out, _ = paper_run
+    r = wmr("run", "--out", out, "--stop-time", 10, "--no-plots")
+    assert r.returncode == 0, r.stderr
+    assert "built" not in r.stdout
+    assert "100 steps of 0.1 s" in r.stdout
+
+
+def test_in_process_gives_the_cosimulation_results(paper_run, tmp_path):
+    out, _ = paper_run
+    ssp = out / "fmus" / "paper_case.ssp"
+    for folder, extra in (("cosim", []), ("in_process", ["--in-process"])):
+        r = wmr("run", ssp, "--out", tmp_path / folder, "--stop-time", 300, "--no-plots", "--quiet", *extra)
+        assert r.returncode == 0 and r.stdout == "", r.stderr
+    _, columns_a, a = read_results_csv(tmp_path / "cosim" / "results.csv")
+    _, columns_b, b = read_results_csv(tmp_path / "in_process" / "results.csv")
+    assert columns_a == columns_b and a.shape == (3001, len(columns_a))
+    assert np.abs(a - b).max() <= 1e-9
+    assert json.loads((tmp_path / "in_process" / "summary.json").read_text())["in_process"] is True
+
+
+def test_a_diverging_run_exits_3_with_one_line_and_no_result(paper_run, tmp_path):
+    out, _ = paper_run
+    r = wmr("run", out / "fmus" / "paper_case.ssp", "--out", tmp_path, "--set", "planner.eps_x=0.05",
+            "--set", "planner.eps_y=0.05")
+    assert r.returncode == 3
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr
+    assert lines[0].startswith("wmr-cosim run: simulation failed: planner: fmi2DoStep at t = 1")
+    assert "exceeds max_tracking_error = 5 m" in lines[0]
+    assert not (tmp_path / "results.csv").exists() and not (tmp_path / "summary.json").exists()
+    failure = json.loads((tmp_path / "failure.json").read_text())
+    assert failure["status"] == "failed" and 10 < failure["last_time"] < 20
+
+
+@pytest.mark.parametrize("args, message", [
+    (["run", "missing.ssp", "--out", "{tmp}"], "missing.ssp"),
+    (["run", "--out", "{tmp}", "--bogus"], "unrecognized arguments: --bogus"),
+    (["run", "--out", "{tmp}", "--step", "abc"], "invalid float value: 'abc'"),
+    (["run", "--out", "{tmp}", "--algorithm", "euler"], "invalid choice: 'euler'"),
+    (["run", "{ssp}", "--out", "{tmp}", "--set", "planner.speed=-1"], "speed = -1 is not allowed: it must be > 0"),
+    (["run", "{ssp}", "--out", "{tmp}", "--order", "plant,planner"], "must name every element once"),
+    (["run", "{ssp}", "--out", "{tmp}", "--step", "0.2"], "step size 0.2 s differs from planner.h = 0.1 s"),
+])
+def test_user_errors_exit_2_with_one_line(paper_run, tmp_path, args, message):
+    out, _ = paper_run
+    args = [a.format(tmp=tmp_path / "o", ssp=out / "fmus" / "paper_case.ssp") for a in args]
+    r = wmr(*args, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], r.stderr
+    assert not (tmp_path / "o" / "results.csv").exists()
+
+
+@pytest.mark.parametrize("command", ["build", "run", "tune", "design", "sensitivity"])
+def test_every_subcommand_has_help(command):
+    r = wmr(command, "--help")
+    assert r.returncode == 0 and "usage: wmr-cosim " + command in r.stdout
+
+
+def test_progress_bar_on_a_terminal(paper_run, tmp_path):
+    """stderr a terminal: a progress bar; the same run with --quiet prints nothing at all."""
+    out, _ = paper_run
+    ssp = out / "fmus" / "paper_case.ssp"
+    controller, terminal = os.openpty()
+    fcntl.ioctl(terminal, termios.TIOCSWINSZ, struct.pack("HHHH", 30, 100, 0, 0))  # a terminal has a size
+    try:
+        r = subprocess.run([sys.executable, "-m", "wmr_cosim", "run", str(ssp), "--out", str(tmp_path),
+                            "--no-plots", "--stop-time", "600"], stdout=subprocess.PIPE, stderr=terminal)
+        os.close(terminal)
+        shown = b""
+        while True:
+            try:
+                chunk = os.read(controller, 65536)
+            except OSError:
+                break
+            if not chunk:
+                break
+            shown += chunk
+    finally:
+        os.close(controller)
+    assert r.returncode == 0
+    assert b"co-simulation" in shown and b"step" in shown
+    quiet = wmr("run", ssp, "--out", tmp_path, "--no-plots", "--stop-time", 10, "--quiet")
+    assert quiet.returncode == 0 and quiet.stdout == "" and quiet.stderr == ""

@@ -1,0 +1,246 @@
+"""The orchestrator on the paper-case SSP: equivalence with the in-process loop, algorithms, checks, files."""
+
+import json
+import math
+import shutil
+import zipfile
+
+import numpy as np
+import pytest
+
+from wmr_cosim.core.errors import SimulationError, UserError
+from wmr_cosim.orchestrator.master import Execution
+from wmr_cosim.orchestrator.results import read_results_csv, write_failure, write_results
+from wmr_cosim.orchestrator.simulate import simulate_ssp
+from wmr_cosim.orchestrator.system import derive_order, load_system
+from wmr_cosim.ssp.paper_case import write_paper_case
+from wmr_cosim.ssp.ssd import open_ssp
+
+
+@pytest.fixture(scope="session")
+def paper_ssp(fmu_dir):
+    return write_paper_case(fmu_dir).path
+
+
+@pytest.fixture(scope="session")
+def runs(paper_ssp):
+    """The paper case run four ways, once per session."""
+    return {
+        (alg, ip): simulate_ssp(paper_ssp, algorithm=alg, in_process=ip)
+        for alg in ("gauss-seidel", "jacobi") for ip in (False, True)
+    }
+
+
+def max_difference(a, b):
+    assert a.columns == b.columns
+    np.testing.assert_array_equal(a.times, b.times)
+    return float(np.max(np.abs(a.data - b.data)))
+
+
+def test_gauss_seidel_cosimulation_equals_the_in_process_loop(runs):
+    """SPEC section 7: planner, controllers, then plant reproduce the sampled-data loop exactly."""
+    assert max_difference(runs["gauss-seidel", False], runs["gauss-seidel", True]) <= 1e-9
+
+
+def test_jacobi_cosimulation_equals_the_in_process_jacobi_loop(runs):
+    assert max_difference(runs["jacobi", False], runs["jacobi", True]) <= 1e-9
+
+
+def test_jacobi_adds_a_delay_and_says_by_how_much(runs):
+    """Jacobi feeds each block the previous step's outputs: one sample of delay per discrete link.
+    On the paper case the robot's path moves by about 3 mm (2.8 mm at most, 1.2 mm at the end) and
+    the control signals by about 5 % of their peaks (u1 5.0 %, u2 3.8 %)."""
+    gs, jac = runs["gauss-seidel", False], runs["jacobi", False]
+    dx = np.hypot(gs.signal("plant.x") - jac.signal("plant.x"), gs.signal("plant.y") - jac.signal("plant.y"))
+    assert 2e-3 < dx.max() < 4e-3
+    for u in ("pifc_v.u", "pifc_theta.u"):
+        relative = np.abs(gs.signal(u) - jac.signal(u)).max() / np.abs(gs.signal(u)).max()
+        assert 0.02 < relative < 0.08, u
+    # the first reference reaches C-1 one step later
+    first = lambda r: int(np.argmax(r.signal("pifc_v.r_f") > 0))  # noqa: E731
+    assert first(jac) == first(gs) + 1
+
+
+def test_paper_case_reaches_the_goal(runs):
+    r = runs["gauss-seidel", False]
+    assert r.times[0] == 0.0 and r.times[-1] == pytest.approx(1200.0) and len(r.times) == 12001
+    x, y = r.signal("plant.x")[-1], r.signal("plant.y")[-1]
+    assert math.hypot(x - 1.0, y - 11.0) < 0.05
+    error = np.hypot(r.signal("planner.e_x"), r.signal("planner.e_y"))
+    assert error.max() < 0.3
+    # row 0 holds the initial outputs: the robot at the start, the controllers at rest
+    assert (r.signal("plant.x")[0], r.signal("plant.y")[0]) == (10.0, 1.0)
+    assert r.signal("pifc_v.u")[0] == 0.0 and r.signal("planner.e_x")[0] == 0.0
+
+
+def test_derived_order_is_planner_controllers_then_plant(paper_ssp):
+    with open_ssp(paper_ssp) as package:
+        system = load_system(package)
+    order = derive_order(system)
+    assert order[0] == "planner" and order[-1] == "plant"
+    assert order.index("pifc_v") < order.index("plant") and order.index("disturbance") < order.index("plant")
+    assert system.unconnected == []
+
+
+def test_another_order_is_not_the_sampled_data_loop(paper_ssp, runs):
+    """Plant first: the blocks see x(t_k+1), an implicit scheme; the order matters and is honoured."""
+    r = simulate_ssp(paper_ssp, order=["plant", "disturbance", "planner", "pifc_v", "pifc_theta"], stop_time=100)
+    ref = runs["gauss-seidel", False]
+    assert r.order[0] == "plant"
+    assert np.abs(r.signal("plant.x") - ref.signal("plant.x")[:1001]).max() > 1e-6
+
+
+def test_parameter_override_reaches_the_fmu(paper_ssp):
+    r = simulate_ssp(paper_ssp, stop_time=50, overrides=["planner.speed=0.03", "pifc_v.mode=1"])
+    assert r.parameters["planner"]["speed"] == 0.03 and r.parameters["pifc_v"]["mode"] == 1
+    assert r.signal("planner.v_r")[20] == pytest.approx(0.03, rel=1e-6)
+
+
+@pytest.mark.parametrize("override, message", [
+    ("plnr.speed=1", "unknown element 'plnr' (did you mean 'planner'?)"),
+    ("planner.sped=1", "planner has no parameter 'sped' (did you mean 'speed'?)"),
+    ("planner.speed=fast", "bad value 'fast' for speed: expected a finite number"),
+    ("planner.v_r=1", "planner.v_r is a output, not a parameter"),
+    ("planner.n_obstacles=2.5", "bad value '2.5' for n_obstacles: expected an integer"),
+    ("plannerspeed", "expected element.parameter=value"),
+    ("pifc_v.beta=1", "pifc_v: beta = 1 is not allowed: it must be > 1"),
+])
+def test_bad_overrides_are_user_errors(paper_ssp, override, message):
+    with pytest.raises(UserError) as e:
+        simulate_ssp(paper_ssp, stop_time=1, overrides=[override])
+    assert message in str(e.value)
+    assert "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(step_size=0.05), "step size 0.05 s differs from planner.h = 0.1 s"),
+    (dict(stop_time=10.05), "is not a whole number of steps of 0.1 s"),
+    (dict(order=["planner", "plant"]), "must name every element once"),
+    (dict(algorithm="euler"), "unknown algorithm 'euler'"),
+])
+def test_bad_settings_are_user_errors(paper_ssp, kwargs, message):
+    with pytest.raises(UserError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        simulate_ssp(paper_ssp, **kwargs)
+
+
+def test_divergence_stops_the_run_with_time_and_error(paper_ssp):
+    """SPEC section 3: eps = 0.05 m makes the outer loop diverge; the planner stops it."""
+    with pytest.raises(SimulationError, match=r"planner: fmi2DoStep at t = 1\d(\.\d)? s failed: tracking error "
+                                              r"[\d.]+ m at t = 1\d(\.\d)? s exceeds max_tracking_error = 5 m") as e:
+        simulate_ssp(paper_ssp, overrides=["planner.eps_x=0.05", "planner.eps_y=0.05"])
+    partial = e.value.partial
+    assert 10.0 < partial.times[-1] < 20.0
+    assert np.isfinite(partial.data).all()
+
+
+def test_a_signal_past_the_bound_stops_the_run(paper_ssp):
+    with pytest.raises(SimulationError, match=r"signal planner.x_r passed the bound 5 with 10 at t = 0 s"):
+        simulate_ssp(paper_ssp, stop_time=10, bound=5.0)
+
+
+def test_a_non_finite_signal_stops_the_run_naming_it(paper_ssp):
+    """An overflowing plant: the first non-finite output is named (the planner's v_r = e_x / h
+    overflows), not the controller that refuses it as input in the same macro step."""
+    with pytest.raises(SimulationError, match=r"^signal planner\.v_r became inf at t = 7\.6 s$") as e:
+        simulate_ssp(paper_ssp, stop_time=10, bound=math.inf,
+                     overrides=["plant.k_p1=1e308", "planner.max_tracking_error=1.7e308"])
+    assert not np.isfinite(e.value.partial.data).all()
+
+
+def test_results_files(runs, tmp_path):
+    r = runs["gauss-seidel", False]
+    summary = write_results(r, tmp_path, "paper_case.ssp")
+    times, columns, data = read_results_csv(tmp_path / "results.csv")
+    assert columns == r.columns and columns[0] == "planner.x_r" and "disturbance.d2" in columns
+    np.testing.assert_array_equal(times, r.times)
+    np.testing.assert_array_equal(data, r.data)  # 17 significant digits: bit for bit
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    assert on_disk == json.loads(json.dumps(summary))
+    for key in ("final_distance_to_goal", "max_tracking_error", "rms_tracking_error", "steps", "wall_time_s",
+                "algorithm"):
+        assert key in on_disk
+    assert on_disk["steps"] == 12000 and on_disk["algorithm"] == "gauss-seidel"
+    assert on_disk["final_distance_to_goal"] < 0.05
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results.csv", "summary.json"]
+
+
+def test_a_failed_run_keeps_earlier_results_and_writes_no_result(paper_ssp, runs, tmp_path):
+    write_results(runs["gauss-seidel", False], tmp_path, paper_ssp)
+    before = (tmp_path / "results.csv").read_bytes(), (tmp_path / "summary.json").read_bytes()
+    with pytest.raises(SimulationError) as e:
+        simulate_ssp(paper_ssp, overrides=["planner.eps_x=0.05", "planner.eps_y=0.05"])
+    write_failure(e.value, tmp_path, paper_ssp)
+    assert ((tmp_path / "results.csv").read_bytes(), (tmp_path / "summary.json").read_bytes()) == before
+    failure = json.loads((tmp_path / "failure.json").read_text())
+    assert failure["status"] == "failed" and "max_tracking_error" in failure["error"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["failure.json", "results.csv", "results.partial.csv",
+                                                          "summary.json"]
+
+
+def _edit_ssd(paper_ssp, tmp_path, old, new):
+    folder = tmp_path / "unpacked"
+    with zipfile.ZipFile(paper_ssp) as z:
+        z.extractall(folder)
+    ssd = folder / "SystemStructure.ssd"
+    text = ssd.read_text()
+    assert old in text
+    ssd.write_text(text.replace(old, new, 1))
+    return folder
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ('startElement="plant" startConnector="v"', 'startElement="plant" startConnector="vv"',
+     "component 'plant' declares no connector 'vv'"),
+    ('endElement="pifc_v" endConnector="y"', 'endElement="pifc_v" endConnector="u"', "pifc_v.u must be an input"),
+    ('endElement="planner" endConnector="y"', 'endElement="planner" endConnector="x"', "planner.x is already fed"),
+    ('startElement="disturbance" startConnector="d1"', 'startElement="nobody" startConnector="d1"',
+     "there is no component 'nobody'"),
+])
+def test_wiring_errors_name_the_connection(paper_ssp, tmp_path, old, new, message):
+    folder = _edit_ssd(paper_ssp, tmp_path, old, new)
+    with pytest.raises(UserError, match=message):
+        simulate_ssp(folder, stop_time=1)
+
+
+def test_unconnected_inputs_are_listed(paper_ssp, tmp_path):
+    import re
+
+    folder = tmp_path / "unpacked"
+    with zipfile.ZipFile(paper_ssp) as z:
+        z.extractall(folder)
+    ssd = folder / "SystemStructure.ssd"
+    text = re.sub(r'\s*<ssd:Connection[^>]*startElement="disturbance"[^>]*/>', "", ssd.read_text())
+    ssd.write_text(text)
+    r = simulate_ssp(folder, stop_time=1)
+    assert r.unconnected == [("plant", "d1"), ("plant", "d2")]
+
+
+def test_an_unpacked_folder_runs_like_the_archive(paper_ssp, runs, tmp_path):
+    folder = tmp_path / "unpacked"
+    with zipfile.ZipFile(paper_ssp) as z:
+        z.extractall(folder)
+    r = simulate_ssp(folder, stop_time=100)
+    np.testing.assert_array_equal(r.data, runs["gauss-seidel", False].data[:1001])
+    shutil.rmtree(folder)
+
+
+def test_two_executions_in_one_process_do_not_interfere(paper_ssp, tmp_path):
+    """Two systems side by side, stepped alternately: each equals its own solo run."""
+    with open_ssp(paper_ssp) as a, open_ssp(paper_ssp) as b:
+        sa, sb = load_system(a), load_system(b)
+        sb.set_parameter("planner.speed=0.03")
+        ea = Execution(sa, 0.1, 0.0, 20.0, "gauss-seidel", derive_order(sa), tmp_path / "a")
+        eb = Execution(sb, 0.1, 0.0, 20.0, "gauss-seidel", derive_order(sb), tmp_path / "b")
+        try:
+            for e in (ea, eb):
+                e.setup()
+                e.initialize()
+            for k in range(0, 200, 10):
+                ea._gauss_seidel(k, k + 10)
+                eb._gauss_seidel(k, k + 10)
+        finally:
+            ea.close()
+            eb.close()
+    solo = simulate_ssp(paper_ssp, stop_time=20.0, overrides=["planner.speed=0.03"])
+    np.testing.assert_array_equal(eb.data, solo.data)
+    assert not np.array_equal(ea.data, eb.data)

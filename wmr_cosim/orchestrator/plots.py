@@ -1,0 +1,121 @@
+"""The paper's figures from a run: Fig. 7 (vector field and reference trajectory), Fig. 8
+(reference and actual trajectory), Fig. 9 (u1 versus t) and Fig. 10 (u2 versus t).
+
+They need the roles of Fig. 3 in the system: a ``wmr_planner`` element (reference,
+obstacles, goal) and a ``wmr_plant`` element whose inputs u1, u2 are fed by the
+controllers.  PNG files, written atomically.
+"""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..components.planner_fmu.interface import core_parameters  # noqa: E402
+from ..core.potential_field import field  # noqa: E402
+from ..fileio import atomic_write  # noqa: E402
+
+__all__ = ["FIGURES", "write_figures"]
+
+FIGURES = {
+    "fig7": "fig7_vector_field.png",
+    "fig8": "fig8_trajectory.png",
+    "fig9": "fig9_u1.png",
+    "fig10": "fig10_u2.png",
+}
+
+
+def _role(result, model):
+    return next((e for e, m in result.models.items() if m == model), None)
+
+
+def _source_of(result, target):
+    return next((s for s, t in result.links if t == target), None)
+
+
+def _save(fig, path):
+    with atomic_write(path, "wb") as f:
+        fig.savefig(f, format="png", dpi=120)
+    plt.close(fig)
+
+
+def _scene(ax, planner):
+    """Obstacles, goal and start of the planner's parameters."""
+    for j, ob in enumerate(planner.obstacles, start=1):
+        ax.plot(ob.x, ob.y, "o", ms=6 + 40 * ob.q, mfc="#d62728", mec="k", label="obstacles" if j == 1 else None)
+    ax.plot(planner.x_goal, planner.y_goal, "*", ms=16, mfc="#2ca02c", mec="k", label="goal")
+    ax.plot(planner.x_start, planner.y_start, "s", ms=8, mfc="#1f77b4", mec="k", label="start")
+
+
+def _limits(planner, *paths):
+    xs = [planner.x_start, planner.x_goal] + [o.x for o in planner.obstacles]
+    ys = [planner.y_start, planner.y_goal] + [o.y for o in planner.obstacles]
+    for px, py in paths:
+        xs += [np.nanmin(px), np.nanmax(px)]
+        ys += [np.nanmin(py), np.nanmax(py)]
+    margin = 0.08 * max(max(xs) - min(xs), max(ys) - min(ys), 1.0)
+    return (min(xs) - margin, max(xs) + margin), (min(ys) - margin, max(ys) + margin)
+
+
+def figure7(result, planner_name, planner, path):
+    x_r, y_r = result.signal(f"{planner_name}.x_r"), result.signal(f"{planner_name}.y_r")
+    (x0, x1), (y0, y1) = _limits(planner, (x_r, y_r))
+    gx, gy = np.meshgrid(np.linspace(x0, x1, 25), np.linspace(y0, y1, 25))
+    rho = np.array([field(planner.sources, a, b) for a, b in zip(gx.ravel(), gy.ravel())])
+    norm = np.hypot(rho[:, 0], rho[:, 1])
+    norm[norm == 0] = np.nan
+    fig, ax = plt.subplots(figsize=(6.4, 6.4))
+    ax.quiver(gx.ravel(), gy.ravel(), rho[:, 0] / norm, rho[:, 1] / norm, color="0.55", angles="xy",
+              scale_units="xy", scale=1.8 / ((x1 - x0) / 25), width=0.003)
+    ax.plot(x_r, y_r, "b-", lw=1.8, label="reference trajectory $(x_r, y_r)$")
+    _scene(ax, planner)
+    ax.set(xlim=(x0, x1), ylim=(y0, y1), xlabel="x [m]", ylabel="y [m]", aspect="equal",
+           title="Fig. 7: vector field and reference trajectory")
+    ax.legend(loc="center left", fontsize=8, framealpha=0.9)
+    _save(fig, path)
+
+
+def figure8(result, planner_name, plant_name, planner, path):
+    x_r, y_r = result.signal(f"{planner_name}.x_r"), result.signal(f"{planner_name}.y_r")
+    x, y = result.signal(f"{plant_name}.x"), result.signal(f"{plant_name}.y")
+    (x0, x1), (y0, y1) = _limits(planner, (x_r, y_r), (x, y))
+    fig, ax = plt.subplots(figsize=(6.4, 6.4))
+    ax.plot(x_r, y_r, "k:", lw=2.0, label="reference trajectory")
+    ax.plot(x, y, "b-", lw=1.2, label="actual trajectory")
+    _scene(ax, planner)
+    ax.set(xlim=(x0, x1), ylim=(y0, y1), xlabel="x [m]", ylabel="y [m]", aspect="equal",
+           title="Fig. 8: reference and actual trajectory")
+    ax.legend(loc="center left", fontsize=8, framealpha=0.9)
+    _save(fig, path)
+
+
+def figure_control(result, column, number, label, path):
+    fig, ax = plt.subplots(figsize=(7.2, 3.6))
+    ax.step(result.times, result.signal(column), where="pre", lw=1.0, color="b")
+    ax.set(xlabel="t [s]", ylabel=label, xlim=(result.times[0], result.times[-1]),
+           title=f"Fig. {number}: control signal {label} versus time")
+    ax.grid(True, lw=0.4, alpha=0.6)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def write_figures(result, out_dir):
+    """Write the figures the system's roles allow; returns the paths written."""
+    planner_name, plant_name = _role(result, "wmr_planner"), _role(result, "wmr_plant")
+    written = []
+    if planner_name:
+        planner = core_parameters(result.parameters[planner_name])
+        figure7(result, planner_name, planner, out_dir / FIGURES["fig7"])
+        written.append(out_dir / FIGURES["fig7"])
+        if plant_name:
+            figure8(result, planner_name, plant_name, planner, out_dir / FIGURES["fig8"])
+            written.append(out_dir / FIGURES["fig8"])
+    if plant_name:
+        for number, plant_input, key in ((9, "u1", "fig9"), (10, "u2", "fig10")):
+            source = _source_of(result, f"{plant_name}.{plant_input}")
+            if source:
+                figure_control(result, source, number, plant_input, out_dir / FIGURES[key])
+                written.append(out_dir / FIGURES[key])
+    return written

@@ -1,0 +1,94 @@
+"""Running an SSP: settings from the command line, the SSP, or the FMUs, then the master."""
+
+import tempfile
+from dataclasses import dataclass
+
+from ..core.errors import UserError
+from ..ssp.ssd import open_ssp
+from .master import ALGORITHMS, DEFAULT_BOUND, Execution
+from .system import derive_order, load_system
+
+__all__ = ["RunSettings", "resolve_settings", "simulate_ssp"]
+
+
+@dataclass
+class RunSettings:
+    start_time: float
+    stop_time: float
+    step_size: float
+    algorithm: str
+    order: list
+
+
+def resolve_settings(system, stop_time=None, step_size=None, algorithm=None, order=None):
+    """Each setting from the argument, else the SSP (DefaultExperiment, master annotation), else derived."""
+    structure = system.structure
+    start = structure.start_time if structure.start_time is not None else 0.0
+    stop = stop_time if stop_time is not None else structure.stop_time
+    if stop is None:
+        raise UserError("no stop time: the SSP has no DefaultExperiment stopTime; give --stop-time")
+    step = step_size if step_size is not None else structure.master.step_size
+    if step is None:
+        periods = set(system.sampling_periods().values())
+        if len(periods) != 1:
+            raise UserError("no step size: the SSP gives none; give --step")
+        step = periods.pop()
+    algorithm = algorithm or structure.master.algorithm or "gauss-seidel"
+    if algorithm not in ALGORITHMS:
+        raise UserError(f"unknown algorithm '{algorithm}': use one of {', '.join(ALGORITHMS)}")
+    if order is None:
+        order = structure.master.order or derive_order(system)
+    return RunSettings(float(start), float(stop), float(step), algorithm, list(order))
+
+
+def simulate_ssp(ssp, stop_time=None, step_size=None, algorithm=None, order=None, overrides=(),
+                 bound=DEFAULT_BOUND, progress=None, in_process=False, on_ready=None):
+    """Co-simulate the system in ``ssp`` (an .ssp archive, a folder or an .ssd file).
+
+    Parameters
+    ----------
+    ssp : path
+    stop_time, step_size : float, optional
+        Default: the SSP's DefaultExperiment and master annotation.
+    algorithm : {'gauss-seidel', 'jacobi'}, optional
+    order : list of str, optional
+        Gauss-Seidel stepping order; default derived from the connections.
+    overrides : sequence of str
+        ``element.parameter=value`` assignments applied after the SSP's bindings.
+    bound : float
+        A signal beyond this magnitude stops the run as diverged.
+    progress : callable, optional
+        Called as ``progress(steps_done, steps_total)``.
+    in_process : bool
+        Run the loop of Fig. 3 from the core math instead of the FMUs.
+    on_ready : callable, optional
+        Called as ``on_ready(system, settings)`` once everything is checked, before the run.
+
+    Returns
+    -------
+    RunResult
+    """
+    with open_ssp(ssp) as package:
+        system = load_system(package)
+        for assignment in overrides:
+            system.set_parameter(assignment)
+        settings = resolve_settings(system, stop_time, step_size, algorithm, order)
+        if in_process:
+            from .in_process import simulate_in_process
+
+            if on_ready:
+                on_ready(system, settings)
+            return simulate_in_process(system, settings.step_size, settings.start_time, settings.stop_time,
+                                       settings.algorithm)
+        with tempfile.TemporaryDirectory(prefix="wmr_cosim_") as unzip_root:
+            execution = Execution(system, settings.step_size, settings.start_time, settings.stop_time,
+                                  settings.algorithm, settings.order, unzip_root, bound=bound)
+            if on_ready:
+                on_ready(system, settings)
+            try:
+                execution.setup()
+                execution.initialize()
+                report = None if progress is None else (lambda k: progress(k, execution.n_steps))
+                return execution.run(report)
+            finally:
+                execution.close()

@@ -1,0 +1,172 @@
+"""One FMU instance of the system, on fmpy's ``FMU2Slave``, with its FMI log and prepared calls.
+
+Besides fmpy's convenience methods (used for setup and initialization), a slave hands
+the master the raw FMI functions of its shared library: the stepping loop calls them
+with value-reference and value arrays prepared once, so a macro step allocates nothing.
+
+After a call returns ``fmi2Fatal`` the instance is abandoned: FMI 2.0 allows no call
+but ``fmi2FreeInstance`` then, and pythonfmu 0.7 has already released the instance's
+Python objects at the fatal error and would release them a second time in
+``fmi2FreeInstance``, crashing the process.  The instance's memory is left to the
+end of the process.
+"""
+
+import ctypes
+from pathlib import Path
+
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+__all__ = ["FmuSlave", "FmiLog", "STATUS_NAMES", "FMI_OK", "FMI_WARNING", "FMI_DISCARD", "FMI_FATAL"]
+
+FMI_OK, FMI_WARNING, FMI_DISCARD, FMI_ERROR, FMI_FATAL = range(5)
+STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal", "pending")
+
+
+class FmiLog:
+    """The FMI logger callback shared by all instances: messages by instance name."""
+
+    def __init__(self):
+        self.messages = {}
+
+        def log(env, instance, status, category, message):
+            name = instance.decode("utf-8", "replace") if instance else ""
+            text = message.decode("utf-8", "replace") if message else ""
+            self.messages.setdefault(name, []).append((status, text))
+
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = fmi2CallbackLoggerTYPE(log)
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:  # formats printf-style messages natively, as fmpy's own callbacks do
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(ctypes.byref(self.callbacks))
+        except Exception:  # pragma: no cover - the proxy library is missing on this platform
+            pass
+
+    def take(self, instance):
+        """Remove and return the messages of ``instance``."""
+        return self.messages.pop(instance, [])
+
+
+def _unzip(fmu_path, unzip_root, cache):
+    """Extract each FMU file once (several instances may share it)."""
+    key = str(Path(fmu_path).resolve())
+    if key not in cache:
+        target = Path(unzip_root) / f"fmu{len(cache)}_{Path(fmu_path).stem}"
+        cache[key] = extract(str(fmu_path), unzipdir=str(target))
+    return cache[key]
+
+
+class FmuSlave:
+    """One instance ``name`` of the FMU at ``fmu_path``.
+
+    Parameters
+    ----------
+    name : str
+        Instance (SSP element) name.
+    fmu_path : path
+    model_description : fmpy.model_description.ModelDescription
+    unzip_root : path
+        Folder under which FMUs are extracted.
+    unzip_cache : dict
+        Shared by the slaves of one system: FMU path -> extracted folder.
+    log : FmiLog
+    """
+
+    def __init__(self, name, fmu_path, model_description, unzip_root, unzip_cache, log):
+        self.name = name
+        self.fmu_path = Path(fmu_path)
+        self.md = model_description
+        self.variables = {v.name: v for v in model_description.modelVariables}
+        self.log = log
+        self.fatal = False
+        self.instantiated = False
+        unzipdir = _unzip(fmu_path, unzip_root, unzip_cache)
+        self.fmu = FMU2Slave(
+            guid=model_description.guid,
+            unzipDirectory=unzipdir,
+            modelIdentifier=model_description.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+
+    # -- calls through fmpy, with the FMU's own words on failure ----------------------
+
+    def call(self, what, function, *args):
+        """Call an fmpy method; on failure raise FmiCallFailed with the FMU's log messages."""
+        try:
+            return function(*args)
+        except FMICallException as e:
+            if e.status >= FMI_FATAL:
+                self.fatal = True
+            raise FmiCallFailed(self, what, e.status, self.log.take(self.name)) from None
+
+    def instantiate(self):
+        self.call("fmi2Instantiate", self.fmu.instantiate, False, self.log.callbacks, True)
+        self.instantiated = True
+        self.component = self.fmu.component
+        dll = self.fmu.dll
+        # The raw functions, with the argument types fmpy set on them.
+        self.fmi2SetReal = dll.fmi2SetReal
+        self.fmi2GetReal = dll.fmi2GetReal
+        self.fmi2DoStep = dll.fmi2DoStep
+
+    def set_values(self, values):
+        """Set variables by name: ``values`` maps name -> Python value of the variable's type."""
+        by_type = {}
+        for name, value in values.items():
+            v = self.variables[name]
+            by_type.setdefault(v.type, ([], []))
+            by_type[v.type][0].append(v.valueReference)
+            by_type[v.type][1].append(value)
+        setters = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Enumeration": self.fmu.setInteger,
+                   "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}
+        for type_name, (vrs, vals) in by_type.items():
+            self.call(f"fmi2Set{type_name}", setters[type_name], vrs, vals)
+
+    def get_values(self, names):
+        """Get variables by name; returns a dict name -> value."""
+        getters = {"Real": self.fmu.getReal, "Integer": self.fmu.getInteger, "Enumeration": self.fmu.getInteger,
+                   "Boolean": self.fmu.getBoolean, "String": self.fmu.getString}
+        out = {}
+        by_type = {}
+        for name in names:
+            by_type.setdefault(self.variables[name].type, []).append(name)
+        for type_name, group in by_type.items():
+            vals = self.call(f"fmi2Get{type_name}", getters[type_name], [self.variables[n].valueReference for n in group])
+            out.update(zip(group, vals))
+        return out
+
+    def messages(self):
+        """The FMU's log messages so far (and forget them)."""
+        return self.log.take(self.name)
+
+    def close(self):
+        """Terminate and free the instance; after a fatal error leave it alone (module docstring)."""
+        if not self.instantiated or self.fatal:
+            return
+        try:
+            try:
+                self.fmu.terminate()
+            except FMICallException:
+                pass
+            self.fmu.freeInstance()
+        finally:
+            self.instantiated = False
+
+
+class FmiCallFailed(Exception):
+    """An FMI call of ``slave`` returned ``status``; ``messages`` is what the FMU logged."""
+
+    def __init__(self, slave, what, status, messages):
+        self.slave = slave
+        self.what = what
+        self.status = status
+        self.messages = messages
+        reason = "; ".join(text for level, text in messages if level >= FMI_WARNING and "PyObject_CallMethod" not in text)
+        status_name = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else str(status)
+        super().__init__(f"{slave.name}: {what} failed ({status_name})" + (f": {reason}" if reason else ""))
+        self.reason = reason

@@ -1,0 +1,275 @@
+"""A system ready to simulate: the SSP structure joined with its FMUs' model descriptions.
+
+Loading checks everything that can be checked before any FMU runs:
+
+* every connection joins an existing output to an existing input of the same type
+  (the connectors are declared in the SSD and the variables exist in the FMU with that
+  causality), each input is fed once, and units agree where both sides declare one;
+* every parameter binding names a variable of the FMU that may be set (a name that
+  matches none is ignored, as SSP specifies, with a warning);
+* inputs left unconnected are listed (they keep their start values).
+
+The Gauss-Seidel order is derived from the connections (:func:`derive_order`).
+"""
+
+import difflib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from fmpy import read_model_description
+
+from ..core.errors import UserError
+
+__all__ = ["Element", "Link", "LoadedSystem", "load_system", "derive_order", "parse_value", "SETTABLE"]
+
+# Causalities a parameter binding or --set may give a value to.
+SETTABLE = ("parameter", "input")
+
+
+@dataclass
+class Element:
+    """One component of the system with what its FMU declares."""
+
+    name: str
+    fmu_path: Path
+    md: object
+    outputs: list  # names of the Real outputs, in the FMU's order
+    inputs: list  # names of the Real inputs
+    parameters: dict = field(default_factory=dict)  # name -> value to set (bindings, then --set)
+
+    @property
+    def variables(self):
+        return {v.name: v for v in self.md.modelVariables}
+
+    @property
+    def model_name(self):
+        return self.md.modelName
+
+    @property
+    def variable_step(self):
+        return bool(self.md.coSimulation.canHandleVariableCommunicationStepSize)
+
+
+@dataclass(frozen=True)
+class Link:
+    """A connection: ``source`` output feeds ``target`` input, both as (element, variable)."""
+
+    source: tuple
+    target: tuple
+
+    def __str__(self):
+        return f"{'.'.join(self.source)} -> {'.'.join(self.target)}"
+
+
+@dataclass
+class LoadedSystem:
+    structure: object
+    elements: list
+    links: list
+    unconnected: list  # (element, input) pairs with no connection
+    warnings: list
+
+    def element(self, name):
+        found = next((e for e in self.elements if e.name == name), None)
+        if found is None:
+            raise UserError(f"unknown element '{name}'{_suggest(name, [e.name for e in self.elements])}")
+        return found
+
+    def set_parameter(self, assignment):
+        """Apply one ``element.variable=value`` override (the CLI's ``--set``)."""
+        target, sep, text = assignment.partition("=")
+        element_name, dot, var_name = target.strip().partition(".")
+        if not sep or not dot or not element_name or not var_name:
+            raise UserError(f"--set {assignment}: expected element.parameter=value")
+        element = self.element(element_name)
+        variables = element.variables
+        if var_name not in variables:
+            settable = [n for n, v in variables.items() if v.causality in SETTABLE]
+            raise UserError(f"--set {assignment}: {element_name} has no parameter '{var_name}'{_suggest(var_name, settable)}")
+        var = variables[var_name]
+        if var.causality not in SETTABLE:
+            raise UserError(f"--set {assignment}: {element_name}.{var_name} is a {var.causality}, not a parameter")
+        element.parameters[var_name] = parse_value(var, text.strip(), f"--set {assignment}")
+
+    def sampling_periods(self):
+        """Elements that sample at a fixed period ``h`` (they cannot take other steps): name -> h."""
+        periods = {}
+        for e in self.elements:
+            v = e.variables.get("h")
+            if not e.variable_step and v is not None and v.causality == "parameter" and v.type == "Real":
+                periods[e.name] = float(e.parameters.get("h", v.start))
+        return periods
+
+
+def _suggest(name, candidates):
+    close = difflib.get_close_matches(name, candidates, n=1)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def parse_value(var, text, context):
+    """Convert the text ``text`` to the type of FMU variable ``var``; UserError if it does not fit."""
+    try:
+        if var.type == "Real":
+            value = float(text)
+            if not math.isfinite(value):
+                raise ValueError
+            return value
+        if var.type in ("Integer", "Enumeration"):
+            return int(text, 10)
+        if var.type == "Boolean":
+            lowered = text.lower()
+            if lowered in ("true", "1"):
+                return True
+            if lowered in ("false", "0"):
+                return False
+            raise ValueError
+        return text
+    except ValueError:
+        expected = {"Real": "a finite number", "Integer": "an integer", "Enumeration": "an integer",
+                    "Boolean": "true or false"}.get(var.type, "a value")
+        raise UserError(f"{context}: bad value '{text}' for {var.name}: expected {expected}") from None
+
+
+def _binding_value(element, entry, var, context):
+    """A parameter-set entry converted to the FMU variable's type."""
+    value = entry.value
+    if var.type == "Real" and entry.type in ("Real", "Integer"):
+        return float(value)
+    if var.type in ("Integer", "Enumeration") and entry.type == "Integer":
+        return int(value)
+    if var.type == entry.type:
+        return value
+    raise UserError(f"{context}: {element}.{var.name} is {var.type} but the binding gives {entry.type} {value!r}")
+
+
+def _model_description(path, cache):
+    key = str(path)
+    if key not in cache:
+        try:
+            cache[key] = read_model_description(str(path), validate=True)
+        except Exception as e:
+            first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise UserError(f"{path.name}: not a valid FMU: {first}") from None
+    return cache[key]
+
+
+def load_system(package):
+    """Join the structure of an opened SSP (``ssp.ssd.open_ssp``) with its FMUs: a :class:`LoadedSystem`."""
+    structure = package.structure
+    warnings = []
+    elements = []
+    cache = {}
+    for comp in structure.components:
+        path = package.resolve(comp.source)
+        md = _model_description(path, cache)
+        if md.coSimulation is None:
+            raise UserError(f"{comp.name}: {comp.source} is not a co-simulation FMU")
+        if md.fmiVersion != "2.0":
+            raise UserError(f"{comp.name}: {comp.source} is FMI {md.fmiVersion}; this orchestrator runs FMI 2.0")
+        variables = {v.name: v for v in md.modelVariables}
+        element = Element(
+            name=comp.name,
+            fmu_path=path,
+            md=md,
+            outputs=[v.name for v in md.modelVariables if v.causality == "output" and v.type == "Real"],
+            inputs=[v.name for v in md.modelVariables if v.causality == "input" and v.type == "Real"],
+        )
+        for connector in comp.connectors:
+            var = variables.get(connector.name)
+            if var is None:
+                raise UserError(f"{comp.name}: connector '{connector.name}' matches no variable of {comp.source}")
+            if connector.kind in ("input", "output") and var.causality != connector.kind:
+                raise UserError(f"{comp.name}: connector '{connector.name}' is declared {connector.kind} "
+                                f"but the FMU variable is {var.causality}")
+            if connector.type != var.type:
+                raise UserError(f"{comp.name}: connector '{connector.name}' is {connector.type} "
+                                f"but the FMU variable is {var.type}")
+        for name, entry in comp.parameters().items():
+            var = variables.get(name)
+            context = f"{comp.name}: parameter binding"
+            if var is None:
+                warnings.append(f"{comp.name}: parameter binding '{name}' matches no variable of {comp.source} (ignored)")
+                continue
+            if var.causality not in SETTABLE:
+                raise UserError(f"{context} sets {name}, which is a {var.causality}")
+            element.parameters[name] = _binding_value(comp.name, entry, var, context)
+        elements.append(element)
+    names = [e.name for e in elements]
+    if len(set(names)) != len(names):
+        raise UserError(f"element names are not unique: {names}")
+    links = _check_wiring(structure, {e.name: e for e in elements})
+    fed = {link.target for link in links}
+    unconnected = [(e.name, i) for e in elements for i in e.inputs if (e.name, i) not in fed]
+    return LoadedSystem(structure, elements, links, unconnected, warnings)
+
+
+def _check_wiring(structure, elements):
+    links = []
+    fed = {}
+    for c in structure.connections:
+        ends = []
+        for role, element_name, connector_name, kind in (
+            ("start", c.start_element, c.start_connector, "output"),
+            ("end", c.end_element, c.end_connector, "input"),
+        ):
+            element = elements.get(element_name)
+            if element is None:
+                raise UserError(f"connection {c}: no element '{element_name}'{_suggest(element_name, list(elements))}")
+            comp = structure.component(element_name)
+            connector = comp.connector(connector_name)
+            if connector is None:
+                raise UserError(f"connection {c}: {element_name} declares no connector '{connector_name}'")
+            var = element.variables.get(connector_name)
+            if var is None or var.causality != kind:
+                found = "no such variable" if var is None else f"a {var.causality}"
+                raise UserError(f"connection {c}: {element_name}.{connector_name} must be an {kind}, it is {found}")
+            ends.append((element_name, connector_name, connector, var))
+        (_, _, c_out, v_out), (_, _, c_in, v_in) = ends
+        if v_out.type != v_in.type:
+            raise UserError(f"connection {c}: joins {v_out.type} to {v_in.type}")
+        if v_out.type != "Real":
+            raise UserError(f"connection {c}: only Real connections are supported, this one is {v_out.type}")
+        unit_out = c_out.unit or v_out.unit
+        unit_in = c_in.unit or v_in.unit
+        if unit_out and unit_in and unit_out != unit_in and "1" not in (unit_out, unit_in):
+            raise UserError(f"connection {c}: joins unit {unit_out} to unit {unit_in}")
+        target = (c.end_element, c.end_connector)
+        if target in fed:
+            raise UserError(f"connection {c}: {'.'.join(target)} is already fed by {fed[target]}")
+        fed[target] = f"{c.start_element}.{c.start_connector}"
+        links.append(Link((c.start_element, c.start_connector), target))
+    return links
+
+
+def derive_order(system):
+    """The Gauss-Seidel order that reproduces the sampled-data loop with no added delay.
+
+    A discrete output is the value for the coming step, computed from inputs sampled
+    at its start, so its reader steps after its writer.  A continuous output is a state
+    at the communication point, which its reader must sample before the writer advances
+    it, so the reader steps first.  The order is a topological sort of these
+    constraints, ties broken by the order of the SSD; a cycle is a UserError.
+    """
+    names = [e.name for e in system.elements]
+    before = {n: set() for n in names}  # before[b] = elements that must step before b
+    for link in system.links:
+        src, dst = link.source[0], link.target[0]
+        if src == dst:
+            continue
+        variability = system.element(src).variables[link.source[1]].variability
+        if variability == "continuous":
+            before[src].add(dst)
+        else:
+            before[dst].add(src)
+    order = []
+    remaining = list(names)
+    while remaining:
+        ready = [n for n in remaining if not (before[n] - set(order))]
+        if not ready:
+            cycle = " -> ".join(remaining)
+            raise UserError(f"cannot derive a Gauss-Seidel order from the connections (they constrain {cycle} "
+                            "in a cycle); give the order with --order")
+        order.append(ready[0])
+        remaining.remove(ready[0])
+    return order
