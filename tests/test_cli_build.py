@@ -23,3 +23,15 @@ def test_bad_output_folder_is_one_line_and_status_2(tmp_path):
     assert r.stderr.strip().splitlines() == [f"wmr-cosim build: error: --out {f}: exists and is not a folder"]
     r = subprocess.run([sys.executable, "-m", "wmr_cosim", "build"], capture_output=True, text=True)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--out" in r.stderr
+
+
+def test_an_internal_fault_exits_1_with_the_traceback(tmp_path, capsys, monkeypatch):
+    import wmr_cosim.components.build as build
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(build, "build_all", broken)
+    assert main(["build", "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "RuntimeError: a bug" in err and "internal error" in err

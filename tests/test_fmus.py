@@ -252,3 +252,16 @@ def test_large_finite_inputs_are_not_mistaken_for_non_finite(fmu_dir, host):
     set_(s, r=1.5e308, y=-1.5e308)  # finite, though their difference is not
     s.doStep(0.0, 0.1)
     assert get(s, "u")[0] == pytest.approx(1.4 * get(s, "B_du")[0])  # saturated fuzzy block
+
+
+def test_plant_fmu_takes_a_long_step_as_well_as_many_short_ones(fmu_dir, host):
+    """One 10 s communication step and 100 of 0.1 s agree to 1e-9 (inputs held)."""
+    long = host.instantiate(fmu_path(fmu_dir, "plant"), "long")
+    short = host.instantiate(fmu_path(fmu_dir, "plant"), "short")
+    for s in (long, short):
+        set_(s, u1=0.3, u2=1.0, d1=0.1, d2=-0.2)
+    long.doStep(0.0, 10.0)
+    for k in range(100):
+        short.doStep(0.1 * k, 0.1)
+    names = ("x", "y", "theta", "v", "a_v", "omega")
+    assert max(abs(a - b) for a, b in zip(get(long, *names), get(short, *names))) < 1e-9

@@ -1,0 +1,23 @@
+"""What a non-editable install ships: every module is in a package setuptools finds."""
+
+from pathlib import Path
+
+from setuptools import find_packages
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_every_folder_with_python_code_is_a_package():
+    found = set(find_packages(str(ROOT), include=["wmr_cosim*"]))
+    folders = {p.parent for p in (ROOT / "wmr_cosim").rglob("*.py") if "__pycache__" not in p.parts}
+    expected = {".".join(f.relative_to(ROOT).parts) for f in folders}
+    assert expected <= found, sorted(expected - found)
+
+
+def test_component_readmes_are_package_data():
+    import tomllib
+
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    assert "*.md" in config["tool"]["setuptools"]["package-data"]["*"]
+    for name in ("plant", "pifc", "planner", "disturbance"):
+        assert (ROOT / "wmr_cosim" / "components" / f"{name}_fmu" / "README.md").is_file()
