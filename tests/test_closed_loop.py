@@ -1,4 +1,4 @@
-"""The in-process loop of Fig. 3: the paper case and the divergence of SPEC section 3."""
+"""The in-process loop of Fig. 3: the paper case and the divergence of the outer loop."""
 
 import math
 from dataclasses import replace

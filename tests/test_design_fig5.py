@@ -136,7 +136,7 @@ def test_indices_agree_with_an_independent_simulation_of_13(beta, kind, band):
 
 
 def test_overshoot_check_value_at_beta_4():
-    """SPEC check value: 43.4 % without a filter; (15) brings it to 8.1 %, (16) to none."""
+    """Check value: 43.4 % without a filter; (15) brings it to 8.1 %, (16) to none."""
     assert performance_indices(4.0, "none").overshoot_pct == pytest.approx(43.4, abs=0.05)
     assert performance_indices(4.0, "15").overshoot_pct == pytest.approx(8.1, abs=0.05)
     assert performance_indices(4.0, "16").overshoot_pct == 0.0

@@ -17,7 +17,7 @@ def block(m=0.5, n=1.0, p=1.5, t=TUNING, B_e=0.3):
 
 
 def test_table_I_is_the_saturated_index_sum():
-    """Output term index = e index + de index, saturated to +-3 (SPEC section 4)."""
+    """Output term index = e index + de index, saturated to +-3 (docs/cosimulation.md)."""
     rules = decision_table()
     for i, j in itertools.product(range(5), range(5)):
         assert rules[i][j] - 3 == max(-3, min(3, (i - 2) + (j - 2)))

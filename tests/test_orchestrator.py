@@ -38,7 +38,7 @@ def max_difference(a, b):
 
 
 def test_gauss_seidel_cosimulation_equals_the_in_process_loop(runs):
-    """SPEC section 7: planner, controllers, then plant reproduce the sampled-data loop exactly."""
+    """docs/cosimulation.md: planner, controllers, then plant reproduce the sampled-data loop exactly."""
     assert max_difference(runs["gauss-seidel", False], runs["gauss-seidel", True]) <= 1e-9
 
 
@@ -124,7 +124,7 @@ def test_bad_settings_are_user_errors(paper_ssp, kwargs, message):
 
 
 def test_divergence_stops_the_run_with_time_and_error(paper_ssp):
-    """SPEC section 3: eps = 0.05 m makes the outer loop diverge; the planner stops it."""
+    """docs/cosimulation.md: eps = 0.05 m makes the outer loop diverge; the planner stops it."""
     with pytest.raises(SimulationError, match=r"planner: fmi2DoStep at t = 1\d(\.\d)? s failed: tracking error "
                                               r"[\d.]+ m at t = 1\d(\.\d)? s exceeds max_tracking_error = 5 m") as e:
         simulate_ssp(paper_ssp, overrides=["planner.eps_x=0.05", "planner.eps_y=0.05"])

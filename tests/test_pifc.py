@@ -9,7 +9,7 @@ from wmr_cosim.core.pifc import MODE_FUZZY, MODE_LINEAR, PIFCParameters, PIFuzzy
 
 
 def test_linear_mode_is_the_discrete_pi_from_rest():
-    """u_k = K_P e_k + K_I sum_{j<=k} e_j with e_{-1} = 0, u_{-1} = 0 (SPEC section 4)."""
+    """u_k = K_P e_k + K_I sum_{j<=k} e_j with e_{-1} = 0, u_{-1} = 0 (docs/cosimulation.md)."""
     c = PIFuzzyController(PIFCParameters(mode=MODE_LINEAR, ref_filter=0))
     rng = np.random.default_rng(7)
     r = rng.normal(size=50)

@@ -96,7 +96,7 @@ def test_bad_parameters_are_refused_by_name(kwargs, name):
 
 @pytest.mark.parametrize("increment", [INCREMENT_BACKWARD, INCREMENT_FORWARD])
 def test_off_line_and_on_line_references_give_the_same_samples(increment):
-    """SPEC section 3: precomputing the reference at initialization changes nothing."""
+    """docs/cosimulation.md: precomputing the reference at initialization changes nothing."""
     params = PlannerParameters(increment=increment)
     on_line, off_line = OuterLoop(params), OuterLoop(params)
     off_line.precompute()

@@ -47,7 +47,7 @@ def test_obstacles_repel_and_goal_attracts():
 
 
 def test_paper_reference_reaches_the_goal_at_constant_speed():
-    """The paper case: about 19.2 m long, so at V = 0.02 m/s it arrives near t = 960 s (SPEC section 6)."""
+    """The paper case: about 19.2 m long, so at V = 0.02 m/s it arrives near t = 960 s (docs/cosimulation.md)."""
     xs, ys, reached = reference_trajectory(SOURCES, paper_case.START, (1.0, 11.0), paper_case.SPEED, paper_case.H)
     assert reached
     assert (xs[-1], ys[-1]) == (1.0, 11.0)

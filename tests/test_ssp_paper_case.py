@@ -1,4 +1,4 @@
-"""The paper-case SSP (Fig. 3, SPEC section 6): valid SSP 1.0, read by fmpy, and by us as written."""
+"""The paper-case SSP (Fig. 3, docs/cosimulation.md): valid SSP 1.0, read by fmpy, and by us as written."""
 
 import shutil
 import zipfile

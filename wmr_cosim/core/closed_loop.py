@@ -1,6 +1,6 @@
 """The control system of Fig. 3 simulated in one process, without FMUs.
 
-This is the same sampled-data loop the co-simulation runs (SPEC section 7), built
+This is the same sampled-data loop the co-simulation runs (docs/cosimulation.md), built
 from the same core objects the FMUs wrap.  Each macro step k, at t_k = t_0 + k h:
 
 * Gauss-Seidel (planner, controllers, then plant): the disturbance source gives
@@ -62,7 +62,7 @@ class ClosedLoopSetup:
 
 
 def paper_case_setup():
-    """The paper case of SPEC section 6."""
+    """The paper case (section IV of the paper, with the choices of docs/cosimulation.md)."""
     planner = PlannerParameters()
     pifc = dict(beta=paper_case.BETA, T_sigma=paper_case.T_SIGMA, k_p=paper_case.K_P, h=paper_case.H,
                 m=paper_case.M, n=paper_case.N, p=paper_case.P, ref_filter=paper_case.REF_FILTER)

@@ -39,7 +39,7 @@ class SimulationError(WmrError):
 
 
 class TrackingError(SimulationError):
-    """The outer loop diverged: the tracking error passed its bound (SPEC section 3)."""
+    """The outer loop diverged: the tracking error passed its bound (docs/cosimulation.md)."""
 
 
 def require_finite(name, value):

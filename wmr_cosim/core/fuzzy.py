@@ -4,7 +4,7 @@
   triangular membership functions peaking at -B, -B/2, 0, B/2, B (B = B_e or B_de),
   overlap 1 (neighbours sum to 1), saturated beyond +-B.
 * Output du: seven singletons NB, NM, NS, ZE, PS, PM, PB at
-  -p, -n, -m, 0, m, n, p times B_du, with 0 < m < n < p < 2 (SPEC section 4).
+  -p, -n, -m, 0, m, n, p times B_du, with 0 < m < n < p < 2 (docs/cosimulation.md).
 * Rule base: Table I, kept as the data the paper prints (:data:`TABLE_I`).
 * Inference: Mamdani MAX-MIN; defuzzification: centre of gravity, which for
   singletons is ``sum(mu_k s_k) / sum(mu_k)``.

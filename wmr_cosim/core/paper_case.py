@@ -1,7 +1,7 @@
-"""The paper's case study (section IV), as data: SPEC section 6.
+"""The paper's case study (section IV), as data.
 
 Values the paper gives are marked (paper); the ones it leaves open are the
-project's choices from SPEC section 6 and can be changed like any parameter.
+project's choices (docs/cosimulation.md) and can be changed like any parameter.
 
 Standard library only: the FMUs take their default parameter values from here.
 """
@@ -56,10 +56,10 @@ DELTA2 = 0.09
 SWITCHING_TIMES = (110.0, 220.0, 440.0, 550.0, 770.0, 880.0)
 STEP_WEIGHTS = (1.0, -1.0, -1.0, 1.0, 1.0, -1.0)
 
-# Not given by the paper (SPEC section 6).
+# Not given by the paper (docs/cosimulation.md).
 SPEED = 0.02  # reference speed V, m/s
 EPS = 0.2  # eps_x = eps_y, m
-MAX_TRACKING_ERROR = 5.0  # divergence bound of the outer loop, m (SPEC section 3)
+MAX_TRACKING_ERROR = 5.0  # divergence bound of the outer loop, m (docs/cosimulation.md)
 
 
 def sources(obstacles=OBSTACLES, goal=GOAL):
@@ -68,6 +68,6 @@ def sources(obstacles=OBSTACLES, goal=GOAL):
 
 
 def initial_heading(start=START, obstacles=OBSTACLES, goal=GOAL):
-    """Heading along the field at the start point (the robot starts aligned, SPEC section 6)."""
+    """Heading along the field at the start point (the robot starts aligned, docs/cosimulation.md)."""
     rx, ry = field(sources(obstacles, goal), start[0], start[1])
     return math.atan2(ry, rx)

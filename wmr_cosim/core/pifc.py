@@ -8,7 +8,7 @@ Every sample k::
     du_k = K_P (de_k + lambda e_k)        (17)
     u_k  = u_{k-1} + du_k
 
-The controller starts from rest, e_{-1} = 0 and u_{-1} = 0 (SPEC section 4), so in
+The controller starts from rest, e_{-1} = 0 and u_{-1} = 0 (docs/cosimulation.md), so in
 linear mode ``u_k = K_P e_k + K_I sum_{j<=k} e_j``.  All tuning comes from
 :mod:`.eso_tuning`: (12), (18) and (19).
 

@@ -7,7 +7,7 @@ At every sample k, with e_x = x_r - x and e_y = y_r - y::
     v_r = sqrt(x^_r^2 + y^_r^2),   theta_r = atan2(y^_r, x^_r)          (5), (6)
 
 The increment dx_r,k is, by default, the motion of the reference over the last
-sample, ``x_r,k - x_r,k-1`` (zero at k = 0); the measurements of SPEC section 3 are
+sample, ``x_r,k - x_r,k-1`` (zero at k = 0); the measurements in docs/cosimulation.md are
 made with it.  ``increment = 1`` takes the motion over the coming sample,
 ``x_r,k+1 - x_r,k``, which the off-line reference also allows.  theta_r is
 unwrapped to the branch nearest the robot's heading (theta is continuous, atan2 is
@@ -17,7 +17,7 @@ The reference may be computed off-line (:meth:`OuterLoop.precompute`, as in the
 paper) or on-line, sample by sample; both give the same samples.
 
 The correction branch e/h is an outer-loop gain of 1/h and can destabilise the
-loop (SPEC section 3).  The planner therefore stops with :class:`TrackingError`,
+loop (docs/cosimulation.md).  The planner therefore stops with :class:`TrackingError`,
 naming the time and the error, once ``sqrt(e_x^2 + e_y^2)`` passes
 ``max_tracking_error``.
 
@@ -59,9 +59,9 @@ def nearest_branch(angle, near):
 
 @dataclass(frozen=True)
 class PlannerParameters:
-    """Start, goal, obstacles, reference speed and the outer-loop settings (SPEC section 3).
+    """Start, goal, obstacles, reference speed and the outer-loop settings (docs/cosimulation.md).
 
-    Defaults are the paper case (SPEC section 6).
+    Defaults are the paper case (docs/cosimulation.md).
     """
 
     x_start: float = paper_case.START[0]

@@ -7,7 +7,7 @@ several sources is the sum.
 
 Reference trajectory (10): the printed equation multiplies the unit field by
 cos(theta_r) and sin(theta_r) once more, which read literally is no direction
-field.  As SPEC section 3 says, the reference point here moves along the unit
+field.  As docs/cosimulation.md records, the reference point here moves along the unit
 field direction at the reference speed V::
 
     p_r' = V rho(p_r) / |rho(p_r)|

@@ -20,7 +20,7 @@ each filter is discretised exactly by zero-order hold.  Both filters are a
 feedthrough D plus first-order lags ``c_i / (1 + tau_i s)`` (partial fractions);
 each lag becomes ``x_{k+1} = a_i x_k + (1 - a_i) r_k`` with ``a_i = exp(-h / tau_i)``
 and the output is ``r~_k = D r_k + sum_i c_i x_{i,k}``.  The state starts at the first
-reference sample (SPEC section 4), so ``r~_0 = r_0``.
+reference sample (docs/cosimulation.md), so ``r~_0 = r_0``.
 
 Standard library only: this module travels inside the PI-FC FMU.
 """

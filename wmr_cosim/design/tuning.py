@@ -4,7 +4,7 @@ Steps 1, 2, 4 and 5 are choices of the engineer (plant parameters k_p, T_sigma;
 beta from the Fig. 5 diagrams; the reference filter; the sampling period h).
 Steps 3, 6 and 7 are computed by the core: (12) gives k_c, T_c; (18) gives K_P,
 K_I, lambda; (19) gives B_de, B_du from B_e; the output singletons are placed at
--p, -n, -m, 0, m, n, p times B_du (SPEC section 4).
+-p, -n, -m, 0, m, n, p times B_du (docs/cosimulation.md).
 """
 
 from dataclasses import dataclass

@@ -1,7 +1,7 @@
 """The system of Fig. 3 as an SSP: five elements of four FMU types, with the values of the paper case.
 
 Connectors are every input and output of each FMU, as its interface table declares them;
-parameter values come from :mod:`wmr_cosim.core.paper_case` (SPEC section 6), each with
+parameter values come from :mod:`wmr_cosim.core.paper_case` (docs/cosimulation.md), each with
 the unit of its FMU variable, one ``.ssv`` per element at ``resources/<element>.ssv``.
 The default experiment is the paper's, t in [0, 1200] s, stepped at the sampling
 period h = 0.1 s with Gauss-Seidel (the orchestrator derives the order from the
@@ -89,7 +89,7 @@ def _plant_values():
         "k_p1": paper_case.K_P, "k_p2": paper_case.K_P,
         "T_sigma1": paper_case.T_SIGMA, "T_sigma2": paper_case.T_SIGMA,
         "x0": paper_case.START[0], "y0": paper_case.START[1], "theta0": paper_case.initial_heading(),
-        "v0": 0.0, "a_v0": 0.0, "omega0": 0.0,  # the robot starts at rest (SPEC section 6)
+        "v0": 0.0, "a_v0": 0.0, "omega0": 0.0,  # the robot starts at rest (docs/cosimulation.md)
     }
 
 
@@ -131,7 +131,7 @@ def _source(fmu_type):
 
 
 def paper_case_structure():
-    """The :class:`SystemStructure` of Fig. 3 with the values of the paper case (SPEC section 6).
+    """The :class:`SystemStructure` of Fig. 3 with the values of the paper case (docs/cosimulation.md).
 
     Elements in the order of :data:`ELEMENTS`, connections in the order of :data:`CONNECTIONS`;
     each element binds one parameter set named after it, by reference to ``resources/<element>.ssv``.
