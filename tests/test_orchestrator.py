@@ -117,6 +117,7 @@ def test_bad_overrides_are_user_errors(paper_ssp, override, message):
     (dict(stop_time=10.05), "is not a whole number of steps of 0.1 s"),
     (dict(order=["planner", "plant"]), "must name every element once"),
     (dict(algorithm="euler"), "unknown algorithm 'euler'"),
+    (dict(bound=0.0), "bound 0 is not allowed: it must be > 0"),
 ])
 def test_bad_settings_are_user_errors(paper_ssp, kwargs, message):
     with pytest.raises(UserError, match=message.replace("(", r"\(").replace(")", r"\)")):
@@ -244,3 +245,13 @@ def test_two_executions_in_one_process_do_not_interfere(paper_ssp, tmp_path):
     solo = simulate_ssp(paper_ssp, stop_time=20.0, overrides=["planner.speed=0.03"])
     np.testing.assert_array_equal(eb.data, solo.data)
     assert not np.array_equal(ea.data, eb.data)
+
+
+def test_the_fmi_log_keeps_only_the_latest_messages():
+    from wmr_cosim.orchestrator.slave import FmiLog
+
+    log = FmiLog(keep=3)
+    for i in range(10):
+        log.callbacks.logger(None, b"chatty", 0, b"logAll", f"step {i}".encode())
+    assert log.take("chatty") == [(0, "step 7"), (0, "step 8"), (0, "step 9")]
+    assert log.take("chatty") == []

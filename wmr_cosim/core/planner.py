@@ -44,7 +44,7 @@ INCREMENT_BACKWARD = 0  # dx_r,k = x_r,k - x_r,k-1
 INCREMENT_FORWARD = 1  # dx_r,k = x_r,k+1 - x_r,k
 
 # Most reference samples computed ahead at initialization (the rest follow on-line).
-MAX_PRECOMPUTED = 1_000_000
+MAX_PRECOMPUTED = 200_000  # 20 000 s at h = 0.1 s; about a second of initialization
 
 # A start or goal closer than this to a singular point of the field is refused (m).
 SINGULARITY_DISTANCE = 1e-6

@@ -89,6 +89,8 @@ class Execution:
         if not span > 0 or abs(n_steps * step_size - span) > STEP_TOLERANCE * max(1.0, abs(span)):
             raise UserError(f"stop time {stop_time:g} s is not a whole number of steps of {step_size:g} s "
                             f"after the start time {start_time:g} s")
+        if not bound > 0:
+            raise UserError(f"bound {bound:g} is not allowed: it must be > 0")
         names = [e.name for e in system.elements]
         if sorted(order) != sorted(names):
             raise UserError(f"order {' '.join(order)} must name every element once: {' '.join(names)}")

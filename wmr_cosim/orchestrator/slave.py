@@ -12,6 +12,7 @@ end of the process.
 """
 
 import ctypes
+from collections import deque
 from pathlib import Path
 
 from fmpy import calloc, extract, free, read_model_description
@@ -26,15 +27,22 @@ STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal", "pending")
 
 
 class FmiLog:
-    """The FMI logger callback shared by all instances: messages by instance name."""
+    """The FMI logger callback shared by all instances: the latest messages by instance name.
 
-    def __init__(self):
+    Only the last ``keep`` messages of each instance are kept: an FMU that logs at every
+    step must not fill the memory of a long run.
+    """
+
+    def __init__(self, keep=200):
         self.messages = {}
 
         def log(env, instance, status, category, message):
             name = instance.decode("utf-8", "replace") if instance else ""
             text = message.decode("utf-8", "replace") if message else ""
-            self.messages.setdefault(name, []).append((status, text))
+            queue = self.messages.get(name)
+            if queue is None:
+                queue = self.messages[name] = deque(maxlen=keep)
+            queue.append((status, text))
 
         self.callbacks = fmi2CallbackFunctions()
         self.callbacks.logger = fmi2CallbackLoggerTYPE(log)
@@ -49,7 +57,7 @@ class FmiLog:
 
     def take(self, instance):
         """Remove and return the messages of ``instance``."""
-        return self.messages.pop(instance, [])
+        return list(self.messages.pop(instance, ()))
 
 
 def _unzip(fmu_path, unzip_root, cache):
