@@ -127,25 +127,8 @@ class FuzzyBlock:
 
     def __call__(self, e, de):
         """Mamdani MAX-MIN inference and centre-of-gravity defuzzification."""
-        # The two active terms of each input (i, i+1 and j, j+1), as _active_terms finds them.
-        s = e / self._half_e + 2.0
-        if s <= 0.0:
-            i, a1 = 0, 0.0
-        elif s >= 4.0:
-            i, a1 = 3, 1.0
-        else:
-            i = int(s)
-            a1 = s - i
-        a0 = 1.0 - a1
-        s = de / self._half_de + 2.0
-        if s <= 0.0:
-            j, b1 = 0, 0.0
-        elif s >= 4.0:
-            j, b1 = 3, 1.0
-        else:
-            j = int(s)
-            b1 = s - j
-        b0 = 1.0 - b1
+        i, a0, _, a1 = _active_terms(e, self._half_e)  # terms i, i + 1 of e
+        j, b0, _, b1 = _active_terms(de, self._half_de)  # terms j, j + 1 of de
         row0 = self.rules[i]
         row1 = self.rules[i + 1]
         k00, k01, k10, k11 = row0[j], row0[j + 1], row1[j], row1[j + 1]
