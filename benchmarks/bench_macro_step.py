@@ -39,10 +39,10 @@ def time_orchestrator(ssp, steps, algorithm):
     from wmr_cosim.orchestrator.system import load_system
     from wmr_cosim.ssp.ssd import open_ssp
 
-    with open_ssp(ssp) as package, tempfile.TemporaryDirectory() as unzip:
+    with open_ssp(ssp) as package:
         system = load_system(package)
         s = resolve_settings(system, stop_time=steps * 0.1, algorithm=algorithm)
-        ex = Execution(system, s.step_size, s.start_time, s.stop_time, s.algorithm, s.order, unzip)
+        ex = Execution(system, s.step_size, s.start_time, s.stop_time, s.algorithm, s.order)
         try:
             ex.setup()
             ex.initialize()
@@ -60,13 +60,13 @@ def time_fmpy_minimal(ssp, steps):
     from wmr_cosim.orchestrator.system import load_system
     from wmr_cosim.ssp.ssd import open_ssp
 
-    with open_ssp(ssp) as package, tempfile.TemporaryDirectory() as unzip:
+    with open_ssp(ssp) as package:
         system = load_system(package)
         order = resolve_settings(system).order
-        log, cache, slaves = FmiLog(), {}, {}
+        log, slaves = FmiLog(), {}
         try:
             for e in system.elements:
-                s = FmuSlave(e.name, e.fmu_path, e.md, unzip, cache, log)
+                s = FmuSlave(e.name, e.fmu_path, e.md, log)
                 s.instantiate()
                 s.fmu.setupExperiment(startTime=0.0)
                 s.fmu.enterInitializationMode()

@@ -3,12 +3,13 @@
 import ctypes
 
 import pytest
-from fmpy import calloc, extract, free, read_model_description
+from fmpy import calloc, free, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 from wmr_cosim.components.build import build_all, fmu_path
+from wmr_cosim.orchestrator.slave import extracted_fmu
 
 
 @pytest.fixture(scope="session")
@@ -49,17 +50,22 @@ class Host:
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
 
-    def instantiate(self, fmu, name, real=None, integer=None, initialize=True):
+    def instance(self, fmu, name):
+        """An instantiated FMU2Slave of ``fmu``, logging into this host (not yet initialized)."""
         fmu = str(fmu)
         if fmu not in self._unzipped:
-            self._unzipped[fmu] = (extract(fmu, unzipdir=str(self.tmp / f"u{len(self._unzipped)}")),
-                                   read_model_description(fmu))
+            self._unzipped[fmu] = (extracted_fmu(fmu), read_model_description(fmu))
         unzipdir, md = self._unzipped[fmu]
-        slave = FMU2TrackedSlave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
-                          instanceName=name)
+        slave = FMU2TrackedSlave(guid=md.guid, unzipDirectory=unzipdir,
+                                 modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
         slave.instantiate(loggingOn=True, callbacks=self.callbacks)
         slave.vr = {v.name: v.valueReference for v in md.modelVariables}
         self._slaves.append(slave)
+        return slave
+
+    def instantiate(self, fmu, name, real=None, integer=None, initialize=True):
+        """An FMU in initialization mode with the given values set, and initialized unless told not."""
+        slave = self.instance(fmu, name)
         slave.setupExperiment(startTime=0.0)
         slave.enterInitializationMode()
         if real:
@@ -75,10 +81,11 @@ class Host:
 
     def close(self):
         # After fmi2Fatal a pythonfmu instance has already released its Python objects;
-        # any further call, fmi2FreeInstance included, would release them again.
+        # any further call, fmi2FreeInstance included, would release them again.  And the
+        # library is never unloaded: see wmr_cosim.orchestrator.slave.
         for s in self._slaves:
             if not s.fatal:
-                s.freeInstance()
+                s.fmi2FreeInstance(s.component)
 
 
 @pytest.fixture

@@ -59,11 +59,16 @@ def test_pifc_shows_the_tuned_values(fmu_dir):
     assert names == ["K_P", "K_I", "lambda", "B_de", "B_du"]
 
 
-def test_plant_simulates_as_the_core(fmu_dir):
+def simulate(host, fmu, **kwargs):
+    """fmpy.simulate_fmu on an instance the host keeps (fmpy would unload the library after the run)."""
+    return simulate_fmu(str(fmu), fmu_instance=host.instance(fmu, fmu.stem), fmi_type="CoSimulation", **kwargs)
+
+
+def test_plant_simulates_as_the_core(fmu_dir, host):
     t = np.arange(0.0, 20.0 + 1e-9, 0.1)
     u1, u2 = 0.02 * np.cos(0.3 * t), 0.05 * np.sin(0.2 * t)
     d1, d2 = np.where(t >= 5, 0.006, 0.0), np.where(t >= 7, 0.09, 0.0)
-    res = simulate_fmu(str(fmu_path(fmu_dir, "plant")), stop_time=20.0, output_interval=0.1,
+    res = simulate(host, fmu_path(fmu_dir, "plant"), stop_time=20.0, output_interval=0.1,
                        input=structured(t, u1=u1, u2=u2, d1=d1, d2=d2))
     robot = WheeledMobileRobot(PlantParameters(), PlantState(10.0, 1.0, paper_case.initial_heading(), 0, 0, 0))
     expected = [robot.state] + [robot.advance(u1[k], u2[k], d1[k], d2[k], 0.1) for k in range(len(t) - 1)]
@@ -72,17 +77,17 @@ def test_plant_simulates_as_the_core(fmu_dir):
         np.testing.assert_allclose(res[name], expected[:, i], rtol=0, atol=1e-12, err_msg=name)
 
 
-def test_pifc_simulates_as_the_core(fmu_dir):
+def test_pifc_simulates_as_the_core(fmu_dir, host):
     t = np.arange(0.0, 30.0 + 1e-9, 0.1)
     r, y = 0.02 + 0.01 * (t > 10), 0.015 * np.sin(0.5 * t)
-    res = simulate_fmu(str(fmu_path(fmu_dir, "pifc")), stop_time=30.0, output_interval=0.1,
+    res = simulate(host, fmu_path(fmu_dir, "pifc"), stop_time=30.0, output_interval=0.1,
                        input=structured(t, r=r, y=y), start_values={"B_e": 0.45, "ref_filter": 2})
     c = PIFuzzyController(PIFCParameters(B_e=0.45, ref_filter=2))
     u = [0.0] + [c.step(r[k], y[k]) for k in range(len(t) - 1)]
     np.testing.assert_allclose(res["u"], u, rtol=0, atol=1e-15)
 
 
-def test_planner_simulates_as_the_core(fmu_dir):
+def test_planner_simulates_as_the_core(fmu_dir, host):
     params = PlannerParameters()
     ref = OuterLoop(params)
     t = np.arange(0.0, 40.0 + 1e-9, 0.1)
@@ -90,7 +95,7 @@ def test_planner_simulates_as_the_core(fmu_dir):
     x = 10.0 - 0.015 * t
     y = 1.0 + 0.006 * t + 0.01 * np.sin(t)
     theta = np.full_like(t, 0.4)
-    res = simulate_fmu(str(fmu_path(fmu_dir, "planner")), stop_time=40.0, output_interval=0.1,
+    res = simulate(host, fmu_path(fmu_dir, "planner"), stop_time=40.0, output_interval=0.1,
                        input=structured(t, x=x, y=y, theta=theta))
     ref.initialize(x[0], y[0], theta[0])
     rows = [(ref.v_r, ref.theta_r, ref.e_x, ref.e_y)]
@@ -102,8 +107,8 @@ def test_planner_simulates_as_the_core(fmu_dir):
         np.testing.assert_allclose(res[name], rows[:, i], rtol=0, atol=1e-12, err_msg=name)
 
 
-def test_disturbance_simulates_eq_20(fmu_dir):
-    res = simulate_fmu(str(fmu_path(fmu_dir, "disturbance")), stop_time=1200.0, output_interval=0.1)
+def test_disturbance_simulates_eq_20(fmu_dir, host):
+    res = simulate(host, fmu_path(fmu_dir, "disturbance"), stop_time=1200.0, output_interval=0.1)
     # the value read after doStep(t_k) is d(t_k), recorded at t_k+1
     t = res["time"]
     d1 = DisturbanceProfile(0.006)

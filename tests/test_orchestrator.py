@@ -3,6 +3,7 @@
 import json
 import math
 import shutil
+import sys
 import zipfile
 
 import numpy as np
@@ -230,8 +231,8 @@ def test_two_executions_in_one_process_do_not_interfere(paper_ssp, tmp_path):
     with open_ssp(paper_ssp) as a, open_ssp(paper_ssp) as b:
         sa, sb = load_system(a), load_system(b)
         sb.set_parameter("planner.speed=0.03")
-        ea = Execution(sa, 0.1, 0.0, 20.0, "gauss-seidel", derive_order(sa), tmp_path / "a")
-        eb = Execution(sb, 0.1, 0.0, 20.0, "gauss-seidel", derive_order(sb), tmp_path / "b")
+        ea = Execution(sa, 0.1, 0.0, 20.0, "gauss-seidel", derive_order(sa))
+        eb = Execution(sb, 0.1, 0.0, 20.0, "gauss-seidel", derive_order(sb))
         try:
             for e in (ea, eb):
                 e.setup()
@@ -255,3 +256,24 @@ def test_the_fmi_log_keeps_only_the_latest_messages():
         log.callbacks.logger(None, b"chatty", 0, b"logAll", f"step {i}".encode())
     assert log.take("chatty") == [(0, "step 7"), (0, "step 8"), (0, "step 9")]
     assert log.take("chatty") == []
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/maps")
+def test_fmu_libraries_stay_loaded_and_are_reused(paper_ssp):
+    """Unloading a pythonfmu library corrupts the process heap (it then aborts at exit), so the
+    orchestrator frees instances without unloading, and a second run reuses the same library."""
+    from pathlib import Path
+
+    from wmr_cosim.orchestrator.slave import extracted_fmu
+
+    simulate_ssp(paper_ssp, stop_time=1)
+    with open_ssp(paper_ssp) as package:
+        fmu = package.resolve("resources/wmr_pifc.fmu")
+        folder = Path(extracted_fmu(fmu))
+        assert Path(extracted_fmu(fmu)) == folder  # unpacked once per process
+    library = str(folder / "binaries" / "linux64" / "wmr_pifc.so")
+    assert library in Path("/proc/self/maps").read_text()
+    simulate_ssp(paper_ssp, stop_time=1)
+    maps = Path("/proc/self/maps").read_text()
+    assert library in maps
+    assert sum(1 for line in maps.splitlines() if line.endswith("/wmr_pifc.so") and "r-xp" in line) == 1

@@ -70,16 +70,14 @@ class Execution:
     algorithm : {'gauss-seidel', 'jacobi'}
     order : list of str
         Stepping order (Gauss-Seidel); every element exactly once.
-    unzip_root : path
-        Folder for the extracted FMUs.
     bound : float
         Largest magnitude a signal may reach before the run counts as diverged.
     check_interval : int
         Macro steps between scans for non-finite or diverging signals.
     """
 
-    def __init__(self, system, step_size, start_time, stop_time, algorithm, order, unzip_root,
-                 bound=DEFAULT_BOUND, check_interval=100):
+    def __init__(self, system, step_size, start_time, stop_time, algorithm, order, bound=DEFAULT_BOUND,
+                 check_interval=100):
         if algorithm not in ALGORITHMS:
             raise UserError(f"unknown algorithm '{algorithm}': use one of {', '.join(ALGORITHMS)}")
         if not (step_size > 0 and math.isfinite(step_size)):
@@ -107,7 +105,6 @@ class Execution:
         self.order = list(order)
         self.bound = float(bound)
         self.check_interval = max(1, int(check_interval))
-        self.unzip_root = unzip_root
         self.log = FmiLog()
         self.slaves = {}
         self._checked = 0  # rows already scanned
@@ -127,9 +124,8 @@ class Execution:
 
     def setup(self):
         """Instantiate every FMU and prepare its calls."""
-        cache = {}
         for e in self.system.elements:
-            slave = FmuSlave(e.name, e.fmu_path, e.md, self.unzip_root, cache, self.log)
+            slave = FmuSlave(e.name, e.fmu_path, e.md, self.log)
             self.slaves[e.name] = slave
             self._guard(slave.instantiate)
             self._guard(slave.call, "fmi2SetupExperiment", slave.fmu.setupExperiment, None, self.start_time,

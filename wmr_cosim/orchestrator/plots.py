@@ -59,9 +59,18 @@ def _limits(planner, *paths):
     return (min(xs) - margin, max(xs) + margin), (min(ys) - margin, max(ys) + margin)
 
 
+def _finish_plane(fig, ax, planner, limits, title, path):
+    """Scene, axes in metres at equal scale, legend, file: what Figs. 7 and 8 share."""
+    _scene(ax, planner)
+    (x0, x1), (y0, y1) = limits
+    ax.set(xlim=(x0, x1), ylim=(y0, y1), xlabel="x [m]", ylabel="y [m]", aspect="equal", title=title)
+    ax.legend(loc="center left", fontsize=8, framealpha=0.9)
+    _save(fig, path)
+
+
 def figure7(result, planner_name, planner, path):
     x_r, y_r = result.signal(f"{planner_name}.x_r"), result.signal(f"{planner_name}.y_r")
-    (x0, x1), (y0, y1) = _limits(planner, (x_r, y_r))
+    limits = (x0, x1), (y0, y1) = _limits(planner, (x_r, y_r))
     gx, gy = np.meshgrid(np.linspace(x0, x1, 25), np.linspace(y0, y1, 25))
     rho = np.array([field(planner.sources, a, b) for a, b in zip(gx.ravel(), gy.ravel())])
     norm = np.hypot(rho[:, 0], rho[:, 1])
@@ -70,25 +79,17 @@ def figure7(result, planner_name, planner, path):
     ax.quiver(gx.ravel(), gy.ravel(), rho[:, 0] / norm, rho[:, 1] / norm, color="0.55", angles="xy",
               scale_units="xy", scale=1.8 / ((x1 - x0) / 25), width=0.003)
     ax.plot(x_r, y_r, "b-", lw=1.8, label="reference trajectory $(x_r, y_r)$")
-    _scene(ax, planner)
-    ax.set(xlim=(x0, x1), ylim=(y0, y1), xlabel="x [m]", ylabel="y [m]", aspect="equal",
-           title="Fig. 7: vector field and reference trajectory")
-    ax.legend(loc="center left", fontsize=8, framealpha=0.9)
-    _save(fig, path)
+    _finish_plane(fig, ax, planner, limits, "Fig. 7: vector field and reference trajectory", path)
 
 
 def figure8(result, planner_name, plant_name, planner, path):
     x_r, y_r = result.signal(f"{planner_name}.x_r"), result.signal(f"{planner_name}.y_r")
     x, y = result.signal(f"{plant_name}.x"), result.signal(f"{plant_name}.y")
-    (x0, x1), (y0, y1) = _limits(planner, (x_r, y_r), (x, y))
     fig, ax = plt.subplots(figsize=(6.4, 6.4))
     ax.plot(x_r, y_r, "k:", lw=2.0, label="reference trajectory")
     ax.plot(x, y, "b-", lw=1.2, label="actual trajectory")
-    _scene(ax, planner)
-    ax.set(xlim=(x0, x1), ylim=(y0, y1), xlabel="x [m]", ylabel="y [m]", aspect="equal",
-           title="Fig. 8: reference and actual trajectory")
-    ax.legend(loc="center left", fontsize=8, framealpha=0.9)
-    _save(fig, path)
+    _finish_plane(fig, ax, planner, _limits(planner, (x_r, y_r), (x, y)),
+                  "Fig. 8: reference and actual trajectory", path)
 
 
 def figure_control(result, column, number, label, path):

@@ -1,6 +1,5 @@
 """Running an SSP: settings from the command line, the SSP, or the FMUs, then the master."""
 
-import tempfile
 from dataclasses import dataclass
 
 from ..core.errors import UserError
@@ -80,15 +79,14 @@ def simulate_ssp(ssp, stop_time=None, step_size=None, algorithm=None, order=None
                 on_ready(system, settings)
             return simulate_in_process(system, settings.step_size, settings.start_time, settings.stop_time,
                                        settings.algorithm)
-        with tempfile.TemporaryDirectory(prefix="wmr_cosim_") as unzip_root:
-            execution = Execution(system, settings.step_size, settings.start_time, settings.stop_time,
-                                  settings.algorithm, settings.order, unzip_root, bound=bound)
-            if on_ready:
-                on_ready(system, settings)
-            try:
-                execution.setup()
-                execution.initialize()
-                report = None if progress is None else (lambda k: progress(k, execution.n_steps))
-                return execution.run(report)
-            finally:
-                execution.close()
+        execution = Execution(system, settings.step_size, settings.start_time, settings.stop_time,
+                              settings.algorithm, settings.order, bound=bound)
+        if on_ready:
+            on_ready(system, settings)
+        try:
+            execution.setup()
+            execution.initialize()
+            report = None if progress is None else (lambda k: progress(k, execution.n_steps))
+            return execution.run(report)
+        finally:
+            execution.close()

@@ -9,9 +9,20 @@ but ``fmi2FreeInstance`` then, and pythonfmu 0.7 has already released the instan
 Python objects at the fatal error and would release them a second time in
 ``fmi2FreeInstance``, crashing the process.  The instance's memory is left to the
 end of the process.
+
+FMU shared libraries are loaded once per process and never unloaded.  Unloading a
+pythonfmu library (``dlclose``, which fmpy's ``freeInstance`` does) corrupts the heap
+of the process, which then aborts at exit ("corrupted double-linked list", in glibc's
+thread cleanup).  So each FMU is unpacked once per process, by content, into a folder
+removed at exit, and an instance is freed with ``fmi2FreeInstance`` alone; loading the
+same FMU again reuses the library.
 """
 
+import atexit
 import ctypes
+import hashlib
+import shutil
+import tempfile
 from collections import deque
 from pathlib import Path
 
@@ -20,7 +31,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
-__all__ = ["FmuSlave", "FmiLog", "STATUS_NAMES", "FMI_OK", "FMI_WARNING", "FMI_DISCARD", "FMI_FATAL"]
+__all__ = ["FmuSlave", "FmiLog", "extracted_fmu", "STATUS_NAMES", "FMI_OK", "FMI_WARNING", "FMI_DISCARD", "FMI_FATAL"]
 
 FMI_OK, FMI_WARNING, FMI_DISCARD, FMI_ERROR, FMI_FATAL = range(5)
 STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal", "pending")
@@ -60,13 +71,20 @@ class FmiLog:
         return list(self.messages.pop(instance, ()))
 
 
-def _unzip(fmu_path, unzip_root, cache):
-    """Extract each FMU file once (several instances may share it)."""
-    key = str(Path(fmu_path).resolve())
-    if key not in cache:
-        target = Path(unzip_root) / f"fmu{len(cache)}_{Path(fmu_path).stem}"
-        cache[key] = extract(str(fmu_path), unzipdir=str(target))
-    return cache[key]
+_EXTRACTED = {}  # SHA-256 of an FMU file -> the folder it is unpacked in
+_ROOT = []
+
+
+def extracted_fmu(fmu_path):
+    """The folder holding the FMU at ``fmu_path`` unpacked: once per process and content."""
+    digest = hashlib.sha256(Path(fmu_path).read_bytes()).hexdigest()
+    folder = _EXTRACTED.get(digest)
+    if folder is None:
+        if not _ROOT:
+            _ROOT.append(tempfile.mkdtemp(prefix="wmr_cosim_fmus_"))
+            atexit.register(shutil.rmtree, _ROOT[0], True)
+        folder = _EXTRACTED[digest] = extract(str(fmu_path), unzipdir=str(Path(_ROOT[0]) / digest[:20]))
+    return folder
 
 
 class FmuSlave:
@@ -78,14 +96,10 @@ class FmuSlave:
         Instance (SSP element) name.
     fmu_path : path
     model_description : fmpy.model_description.ModelDescription
-    unzip_root : path
-        Folder under which FMUs are extracted.
-    unzip_cache : dict
-        Shared by the slaves of one system: FMU path -> extracted folder.
     log : FmiLog
     """
 
-    def __init__(self, name, fmu_path, model_description, unzip_root, unzip_cache, log):
+    def __init__(self, name, fmu_path, model_description, log):
         self.name = name
         self.fmu_path = Path(fmu_path)
         self.md = model_description
@@ -93,7 +107,7 @@ class FmuSlave:
         self.log = log
         self.fatal = False
         self.instantiated = False
-        unzipdir = _unzip(fmu_path, unzip_root, unzip_cache)
+        unzipdir = extracted_fmu(fmu_path)
         self.fmu = FMU2Slave(
             guid=model_description.guid,
             unzipDirectory=unzipdir,
@@ -161,7 +175,7 @@ class FmuSlave:
                 self.fmu.terminate()
             except FMICallException:
                 pass
-            self.fmu.freeInstance()
+            self.fmu.fmi2FreeInstance(self.component)  # the library stays loaded (module docstring)
         finally:
             self.instantiated = False
 
