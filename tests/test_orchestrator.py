@@ -119,6 +119,7 @@ def test_bad_overrides_are_user_errors(paper_ssp, override, message):
     (dict(order=["planner", "plant"]), "must name every element once"),
     (dict(algorithm="euler"), "unknown algorithm 'euler'"),
     (dict(bound=0.0), "bound 0 is not allowed: it must be > 0"),
+    (dict(stop_time=1e9), "10000000000 steps of 20 signals would take 1490 GiB of results"),
 ])
 def test_bad_settings_are_user_errors(paper_ssp, kwargs, message):
     with pytest.raises(UserError, match=message.replace("(", r"\(").replace(")", r"\)")):

@@ -37,6 +37,7 @@ __all__ = ["ALGORITHMS", "Execution", "RunResult", "DEFAULT_BOUND", "STEP_TOLERA
 ALGORITHMS = ("gauss-seidel", "jacobi")
 DEFAULT_BOUND = 1e6
 STEP_TOLERANCE = 1e-9  # relative, for whole numbers of steps and sampling periods
+MAX_RESULT_BYTES = 8 * 2**30  # the result array of one run is kept in memory
 
 
 @dataclass
@@ -116,6 +117,11 @@ class Execution:
             self._offset[e.name] = len(self.columns)
             self.columns += [f"{e.name}.{o}" for o in e.outputs]
         self._position = {c: i for i, c in enumerate(self.columns)}
+        size = 8 * (self.n_steps + 1) * max(1, len(self.columns))
+        if size > MAX_RESULT_BYTES:
+            raise UserError(f"{self.n_steps} steps of {len(self.columns)} signals would take {size / 2**30:.0f} GiB "
+                            f"of results (at most {MAX_RESULT_BYTES / 2**30:.0f} GiB): shorten the run or "
+                            "lengthen the step")
         self.values = (ctypes.c_double * max(1, len(self.columns)))()
         self.data = np.zeros((self.n_steps + 1, len(self.columns)))
         self.times = self.start_time + self.step_size * np.arange(self.n_steps + 1)
