@@ -1,6 +1,5 @@
 """Shared fixtures: the FMUs built once per test session, and a small fmpy host with a message log."""
 
-import ctypes
 
 import pytest
 from fmpy import calloc, free, read_model_description
@@ -8,7 +7,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
-from wmr_cosim.components.build import build_all, fmu_path
+from wmr_cosim.components.build import build_all
 from wmr_cosim.orchestrator.slave import extracted_fmu
 
 

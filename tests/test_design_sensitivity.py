@@ -3,7 +3,6 @@
 import csv
 import math
 
-import control
 import numpy as np
 import pytest
 from scipy.linalg import expm

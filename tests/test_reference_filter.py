@@ -1,6 +1,5 @@
 """Reference filters (15), (16): continuous forms and their exact sampled versions."""
 
-import math
 
 import control
 import numpy as np
