@@ -249,14 +249,37 @@ def test_two_executions_in_one_process_do_not_interfere(paper_ssp, tmp_path):
     assert not np.array_equal(ea.data, eb.data)
 
 
+def _log_through(log, instance, text):
+    """Send a message the way an FMU does: through the logger in ``log``'s callbacks."""
+    log.callbacks.logger(log.callbacks.componentEnvironment, instance, 0, b"logAll", text)
+
+
 def test_the_fmi_log_keeps_only_the_latest_messages():
     from wmr_cosim.orchestrator.slave import FmiLog
 
     log = FmiLog(keep=3)
     for i in range(10):
-        log.callbacks.logger(None, b"chatty", 0, b"logAll", f"step {i}".encode())
+        _log_through(log, b"chatty", f"step {i}".encode())
     assert log.take("chatty") == [(0, "step 7"), (0, "step 8"), (0, "step 9")]
     assert log.take("chatty") == []
+
+
+def test_fmi_logs_side_by_side_keep_their_own_messages_and_outlive_nothing(capsys):
+    """Two systems with the same element names; the first one's log is gone before the last message."""
+    import gc
+
+    from wmr_cosim.orchestrator.slave import FmiLog
+
+    a, b = FmiLog(), FmiLog()
+    _log_through(a, b"planner", b"for a")
+    _log_through(b, b"planner", b"for b")
+    assert a.take("planner") == [(0, "for a")] and b.take("planner") == [(0, "for b")]
+    callbacks = a.callbacks
+    del a
+    gc.collect()
+    callbacks.logger(callbacks.componentEnvironment, b"planner", 0, b"logAll", b"nobody listens")  # no crash
+    assert "nobody listens" in capsys.readouterr().out  # fmpy's default printer took it
+    assert b.take("planner") == []
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/maps")

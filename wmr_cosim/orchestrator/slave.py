@@ -21,13 +21,15 @@ same FMU again reuses the library.
 import atexit
 import ctypes
 import hashlib
+import itertools
 import shutil
 import tempfile
+import weakref
 from collections import deque
 from pathlib import Path
 
 from fmpy import calloc, extract, free
-from fmpy.fmi1 import FMICallException
+from fmpy.fmi1 import FMICallException, printLogMessage
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
@@ -37,34 +39,73 @@ FMI_OK, FMI_WARNING, FMI_DISCARD, FMI_ERROR, FMI_FATAL = range(5)
 STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal", "pending")
 
 
+def _dispatch(env, instance, status, category, message):
+    """The one Python logger behind fmpy's native formatting proxy, for the whole process.
+
+    fmpy's proxy (``addLoggerProxy``) formats printf-style messages natively and then
+    calls a single process-wide Python logger: the one registered last.  A logger that
+    belonged to one run would dangle once that run is gone, and every later message
+    (of any fmpy user) would call freed memory.  So this function is registered once and
+    lives as long as the process; it routes each message by the FMU's component
+    environment to the :class:`FmiLog` that instantiated it, and hands messages of other
+    hosts (fmpy's own callbacks pass no environment) to fmpy's default printer.
+    """
+    log = _LOGS.get(env or 0)
+    if log is None:
+        printLogMessage(env, instance, status, category, message)
+    else:
+        log.record(instance, status, message)
+
+
+_LOGS = weakref.WeakValueDictionary()  # component environment -> FmiLog
+_LOG_IDS = itertools.count(1)
+_PYTHON_LOGGER = fmi2CallbackLoggerTYPE(_dispatch)  # referenced for the life of the process
+_PROXY = []  # the native formatting logger, once registered
+
+
+def _process_logger():
+    """The logger function pointer FMUs get: fmpy's formatting proxy in front of :func:`_dispatch`."""
+    if not _PROXY:
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = _PYTHON_LOGGER
+        try:
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(ctypes.byref(callbacks))  # now callbacks.logger is the proxy
+        except Exception:  # pragma: no cover - no proxy library on this platform: unformatted messages
+            pass
+        _PROXY.append(callbacks.logger)
+    return _PROXY[0]
+
+
 class FmiLog:
-    """The FMI logger callback shared by all instances: the latest messages by instance name.
+    """The FMI callbacks of one system's instances, and the latest messages by instance name.
 
     Only the last ``keep`` messages of each instance are kept: an FMU that logs at every
-    step must not fill the memory of a long run.
+    step must not fill the memory of a long run.  Several FmiLogs may live in one process
+    (runs side by side in a notebook or a sweep); messages find theirs by the component
+    environment, so element names may repeat across them.
     """
 
     def __init__(self, keep=200):
         self.messages = {}
-
-        def log(env, instance, status, category, message):
-            name = instance.decode("utf-8", "replace") if instance else ""
-            text = message.decode("utf-8", "replace") if message else ""
-            queue = self.messages.get(name)
-            if queue is None:
-                queue = self.messages[name] = deque(maxlen=keep)
-            queue.append((status, text))
-
+        self._keep = keep
+        self._id = next(_LOG_IDS)
+        _LOGS[self._id] = self
         self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(log)
+        self.callbacks.logger = _process_logger()
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:  # formats printf-style messages natively, as fmpy's own callbacks do
-            from fmpy.logging import addLoggerProxy
+        self.callbacks.componentEnvironment = self._id
 
-            addLoggerProxy(ctypes.byref(self.callbacks))
-        except Exception:  # pragma: no cover - the proxy library is missing on this platform
-            pass
+    def record(self, instance, status, message):
+        """Keep one message (the logger callback calls this)."""
+        name = instance.decode("utf-8", "replace") if instance else ""
+        text = message.decode("utf-8", "replace") if message else ""
+        queue = self.messages.get(name)
+        if queue is None:
+            queue = self.messages[name] = deque(maxlen=self._keep)
+        queue.append((status, text))
 
     def take(self, instance):
         """Remove and return the messages of ``instance``."""
