@@ -60,6 +60,10 @@ class RunResult:
     def signal(self, name):
         return self.data[:, self.columns.index(name)]
 
+    def element_of_model(self, model_name):
+        """The (first) element whose FMU has ``model_name``, or None."""
+        return next((e for e, m in self.models.items() if m == model_name), None)
+
 
 class Execution:
     """A fixed-step run of ``system`` from ``start_time`` to ``stop_time``.
@@ -308,10 +312,11 @@ class Execution:
         return SimulationError(f"{slave.name}: {failure.call} at t = {t:g} s failed: {reason}")
 
     def _status(self, slave, call, status, k):
-        if status > FMI_WARNING:
-            if status >= FMI_FATAL:
-                slave.fatal = True
-            raise self._simulation_error(_StepFailed(k or 0, slave, call, status))
+        """:meth:`_check` outside the stepping loop: a failure becomes the SimulationError at once."""
+        try:
+            self._check(k or 0, slave, call, status)
+        except _StepFailed as failure:
+            raise self._simulation_error(failure) from None
 
     def _guard(self, function, *args, user_error=False):
         """Run a setup call; an FMU's refusal becomes a UserError (initialization) or SimulationError."""

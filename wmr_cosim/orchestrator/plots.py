@@ -27,10 +27,6 @@ FIGURES = {
 }
 
 
-def _role(result, model):
-    return next((e for e, m in result.models.items() if m == model), None)
-
-
 def _source_of(result, target):
     return next((s for s, t in result.links if t == target), None)
 
@@ -104,7 +100,7 @@ def figure_control(result, column, number, label, path):
 
 def write_figures(result, out_dir):
     """Write the figures the system's roles allow; returns the paths written."""
-    planner_name, plant_name = _role(result, "wmr_planner"), _role(result, "wmr_plant")
+    planner_name, plant_name = result.element_of_model("wmr_planner"), result.element_of_model("wmr_plant")
     written = []
     if planner_name:
         planner = core_parameters(result.parameters[planner_name])

@@ -20,17 +20,13 @@ FAILURE = "failure.json"
 PARTIAL = "results.partial.csv"
 
 
-def _role(result, model_name):
-    return next((e for e, m in result.models.items() if m == model_name), None)
-
-
 def tracking_metrics(result):
     """Distance to the goal at the end and the tracking error sqrt(e_x^2 + e_y^2) over the run.
 
     Needs a ``wmr_planner`` element (e_x, e_y, x_goal, y_goal) and a ``wmr_plant`` element
     (x, y); returns None for each value that cannot be computed.
     """
-    planner, plant = _role(result, "wmr_planner"), _role(result, "wmr_plant")
+    planner, plant = result.element_of_model("wmr_planner"), result.element_of_model("wmr_plant")
     metrics = {"final_distance_to_goal": None, "max_tracking_error": None, "rms_tracking_error": None,
                "final_position": None, "goal": None}
     if planner and f"{planner}.e_x" in result.columns:
