@@ -137,14 +137,14 @@ def test_two_pifc_instances_in_one_process_stay_independent(fmu_dir, host):
 
 def test_wrong_communication_step_is_refused_with_both_values(fmu_dir, host):
     s = host.instantiate(fmu_path(fmu_dir, "pifc"), "C-1")
-    with pytest.raises(FMICallException, match="discard"):
+    with pytest.raises(FMICallException, match="error"):
         s.doStep(0.0, 0.05)
     assert "communication step 0.05 s differs from the sampling period h = 0.1 s" in host.text()
     s.doStep(0.0, 0.1)  # nothing changed: the right step still works
     p = host.instantiate(fmu_path(fmu_dir, "planner"), "planner")
-    with pytest.raises(FMICallException, match="discard"):
-        p.doStep(0.0, 1.0)
-    assert "communication step 1 s differs from the sampling period h = 0.1 s" in host.text()
+    with pytest.raises(FMICallException, match="error"):
+        p.doStep(0.0, 0.15)
+    assert "communication step 0.15 s differs from the sampling period h = 0.1 s" in host.text()
 
 
 BAD_PARAMETERS = [
@@ -175,17 +175,21 @@ def test_bad_parameters_fail_initialization_naming_parameter_and_range(fmu_dir, 
 def test_divergence_stops_the_planner_with_time_and_error(fmu_dir, host):
     p = host.instantiate(fmu_path(fmu_dir, "planner"), "planner")
     set_(p, x=20.0, y=1.0)
-    with pytest.raises(FMICallException, match="fatal"):
+    with pytest.raises(FMICallException, match="error"):
         p.doStep(12.5, 0.1)
     assert "tracking error 10 m at t = 12.5 s exceeds max_tracking_error = 5 m" in host.text()
+    assert not p.fatal  # a refused step: the instance is still there
+    assert get(p, "x_r", "y_r") == [10.0, 1.0]
 
 
 def test_non_finite_input_is_refused_by_name(fmu_dir, host):
     s = host.instantiate(fmu_path(fmu_dir, "plant"), "plant")
     set_(s, u2=math.inf)
-    with pytest.raises(FMICallException, match="discard"):
+    with pytest.raises(FMICallException, match="error"):
         s.doStep(0.0, 0.1)
     assert "input u2 = inf at t = 0 s is not finite" in host.text()
+    set_(s, u2=0.0)
+    s.doStep(0.0, 0.1)  # the instance is usable
 
 
 def test_what_fmi_forbids_to_set_is_refused(fmu_dir, host):
@@ -196,7 +200,7 @@ def test_what_fmi_forbids_to_set_is_refused(fmu_dir, host):
     s2 = host.instantiate(fmu_path(fmu_dir, "plant"), "plant2")
     with pytest.raises(FMICallException):
         s2.setReal([s2.vr["x"]], [2.0])
-    assert "x is a output: it cannot be set" in host.text()
+    assert "x is an output: it cannot be set" in host.text()
 
 
 def test_plant_outputs_show_the_initial_state_during_initialization(fmu_dir, host):

@@ -9,9 +9,16 @@ then still runs the FMU's code, and FMUs built by different versions do not mix.
 The shipped modules import each other relatively; only the slave module's imports of
 ``wmr_cosim`` are renamed when it is staged.
 
+The host does not load pythonfmu's library directly: the FMU's binary
+``binaries/linux64/<model>.so`` is the loader of :mod:`.loader`, compiled here for each
+FMU, which brings a Python interpreter into hosts that have none and turns refused
+calls into ``fmi2Error``; pythonfmu's library sits beside it as ``<model>_pythonfmu.so``.
+Without a C compiler (or a shared libpython) the FMU keeps pythonfmu's library alone,
+which runs only in Python hosts, and :func:`build_fmu` says so.
+
 A build is skipped when the FMU on disk was built from exactly the same files (a
-fingerprint of the staged sources, the pythonfmu version and the options is kept
-inside the FMU as ``resources/wmr_cosim_build.json``).  FMUs are written to a
+fingerprint of the staged sources, the loader, the pythonfmu version and the options
+is kept inside the FMU as ``resources/wmr_cosim_build.json``).  FMUs are written to a
 temporary name and renamed when complete.
 """
 
@@ -23,11 +30,13 @@ import re
 import shutil
 import sys
 import tempfile
+import xml.etree.ElementTree as ET
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..fileio import atomic_write
+from . import loader
 
 __all__ = ["COMPONENTS", "Component", "BuildResult", "build_fmu", "build_all", "fmu_path", "fingerprint_of", "fingerprint_in",
            "FINGERPRINT_MEMBER"]
@@ -73,6 +82,7 @@ COMPONENTS = {
 class BuildResult:
     path: Path
     built: bool  # False: the FMU on disk was already up to date
+    warning: str | None = None  # set when the FMU lacks the interpreter loader, and why
 
 
 def fmu_path(out_dir, name):
@@ -108,12 +118,13 @@ def _stage(component, stage_dir):
     return slave
 
 
-def fingerprint_of(stage_dir, component):
-    """SHA-256 over the staged files, the pythonfmu version and the build options."""
+def fingerprint_of(stage_dir, component, plan):
+    """SHA-256 over the staged files, the loader, the pythonfmu version and the build options."""
     import pythonfmu
 
     digest = hashlib.sha256()
     digest.update(f"pythonfmu {pythonfmu.__version__}\n{sorted(component.options.items())}\n".encode())
+    digest.update(plan.fingerprint().encode())
     for path in sorted(p for p in stage_dir.rglob("*.py")):
         digest.update(path.relative_to(stage_dir).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     digest.update((component.folder / "README.md").read_bytes())  # shipped as documentation
@@ -178,9 +189,12 @@ def build_fmu(name, out_dir, force=False):
         stage_dir = tmp / "stage"
         stage_dir.mkdir()
         slave = _stage(component, stage_dir)
-        fingerprint = fingerprint_of(stage_dir, component)
+        plan = loader.loader_plan()
+        warning = None if plan.problem is None else (
+            f"{target.name} runs only in hosts with a Python interpreter: {plan.problem}")
+        fingerprint = fingerprint_of(stage_dir, component, plan)
         if not force and target.exists() and fingerprint_in(target) == fingerprint:
-            return BuildResult(target, built=False)
+            return BuildResult(target, built=False, warning=warning)
         doc_dir = tmp / "documentation"
         _documentation(component, doc_dir)
         partial = tmp / target.name
@@ -192,12 +206,41 @@ def build_fmu(name, out_dir, force=False):
                 documentation_folder=doc_dir,
                 **component.options,
             )
+        if plan.problem is None:
+            partial = _install_loader(partial, plan, tmp)
         with zipfile.ZipFile(partial, "a") as z:
             z.writestr(FINGERPRINT_MEMBER, json.dumps({"fingerprint": fingerprint}) + "\n")
         out_dir.mkdir(parents=True, exist_ok=True)
         with atomic_write(target, "wb") as f, open(partial, "rb") as source:
             shutil.copyfileobj(source, f)
-    return BuildResult(target, built=True)
+    return BuildResult(target, built=True, warning=warning)
+
+
+def _install_loader(fmu, plan, tmp):
+    """A copy of ``fmu`` whose linux64 binary is the loader, pythonfmu's library beside it."""
+    with zipfile.ZipFile(fmu) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+        identifier = root.find("CoSimulation").get("modelIdentifier")
+        variables = [
+            (int(sv.get("valueReference")), sv.get("name"), next(iter(sv)).tag, sv.get("causality", "local"))
+            for sv in root.find("ModelVariables")
+        ]
+        binary = f"binaries/linux64/{identifier}.so"
+        compiled = loader.compile_loader(identifier, variables, tmp / f"{identifier}.so", plan, tmp)
+        manifest = {"libpython": plan.libpython, "python": f"{sys.version_info[0]}.{sys.version_info[1]}",
+                    "library": f"binaries/linux64/{loader.real_library_name(identifier)}",
+                    "environment": "WMR_COSIM_LIBPYTHON"}
+        result = tmp / f"with_loader_{fmu.name}"
+        with zipfile.ZipFile(result, "w", zipfile.ZIP_DEFLATED) as out:
+            for info in z.infolist():
+                data = z.read(info)
+                if info.filename == binary:
+                    out.writestr(f"binaries/linux64/{loader.real_library_name(identifier)}", data)
+                    out.write(compiled, binary)
+                else:
+                    out.writestr(info, data)
+            out.writestr(loader.MANIFEST_MEMBER, json.dumps(manifest, indent=1) + "\n")
+    return result
 
 
 def build_all(out_dir, force=False):

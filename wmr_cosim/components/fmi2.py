@@ -14,7 +14,13 @@ and ``step(t, dt)``.  The base class here:
 * refuses what FMI forbids: setting an output, a calculated parameter, or a parameter
   after initialization, and non-finite inputs at ``doStep``;
 * reports every failure through the FMI logger first: pythonfmu turns an exception
-  into the bare status ``fmi2Fatal``, so the reason would otherwise be lost.
+  into the bare status ``fmi2Fatal``, so the reason would otherwise be lost;
+* refuses without raising where the FMU's loader (:mod:`.loader`) stands in front of
+  pythonfmu: a step it cannot take (``StepRefused``, or an error of the model such
+  as the planner's diverged outer loop) returns False, which the loader reports as
+  ``fmi2Error``; parameters refused at ``fmi2ExitInitializationMode`` leave the
+  instance in initialization mode, and the loader learns of it by reading the
+  reserved Integer :data:`REFUSAL_VR`.  Only a fault of the code itself is fatal.
 
 The class keeps pythonfmu's name ``Fmi2Slave`` on purpose: pythonfmu's loader finds a
 slave class by the literal text ``class <Name>(Fmi2Slave):`` in the slave module.
@@ -25,6 +31,7 @@ and pythonfmu reloads the slave module at every instantiation.
 
 import math
 import operator
+import os
 import xml.etree.ElementTree as ET
 
 from pythonfmu import Fmi2Slave as _PythonFmuSlave
@@ -32,9 +39,16 @@ from pythonfmu import Integer, Real
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 
+from ..core.errors import WmrError
 from .interface import UNITS
 
-__all__ = ["Fmi2Slave", "StepRefused", "COMMUNICATION_STEP_TOLERANCE"]
+__all__ = ["Fmi2Slave", "StepRefused", "COMMUNICATION_STEP_TOLERANCE", "REFUSAL_VR", "LOADER_MANIFEST"]
+
+# Read by the loader after a call the slave may refuse: bit 0 the call was refused (and
+# logged), bit 1 the instance is initialized.  Outside every FMU's value references.
+REFUSAL_VR = 2**31 - 1
+# Present in the resources of an FMU whose binary is the loader.
+LOADER_MANIFEST = "wmr_cosim_loader.json"
 
 # Relative tolerance when comparing a communication step with a sampling period.
 COMMUNICATION_STEP_TOLERANCE = 1e-9
@@ -61,6 +75,10 @@ class Fmi2Slave(_PythonFmuSlave):
         self.modelName = self.MODEL_NAME
         self.start_time = 0.0
         self.initialized = False
+        self._refused = False
+        # Behind the loader a refusal is answered through REFUSAL_VR; without it only an
+        # exception stops the host (as fmi2Fatal).
+        self._behind_loader = bool(self.resources) and os.path.exists(os.path.join(self.resources, LOADER_MANIFEST))
         self._specs = {}
         self._get_real = {}
         self._set_real = {}
@@ -135,7 +153,10 @@ class Fmi2Slave(_PythonFmuSlave):
             self.initialize()
         except Exception as e:
             self._report(e)
-            raise
+            if not self._behind_loader:
+                raise
+            self._refused = True  # fmi2Error; still in initialization mode
+            return
         self.initialized = True
         self._get_real.clear()
         self._set_real.clear()  # parameters become read-only
@@ -150,9 +171,11 @@ class Fmi2Slave(_PythonFmuSlave):
                         f"input {bad[0]} = {getattr(self, bad[0])!r} at t = {current_time:g} s is not finite"
                     )
             self.step(current_time, step_size)
-        except StepRefused as e:
+        except (StepRefused, WmrError) as e:
             self._report(e)
-            return False
+            if isinstance(e, StepRefused) or self._behind_loader:
+                return False  # behind the loader: fmi2Error, the instance stays usable
+            raise
         except Exception as e:
             self._report(e)
             raise
@@ -175,6 +198,10 @@ class Fmi2Slave(_PythonFmuSlave):
         accessor(values)
 
     def get_integer(self, vrs):
+        if vrs == [REFUSAL_VR]:
+            code = (1 if self._refused else 0) | (2 if self.initialized else 0)
+            self._refused = False
+            return [code]
         return self._make_accessor("get", "Integer", tuple(vrs))()
 
     def set_integer(self, vrs, values):

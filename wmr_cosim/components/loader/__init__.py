@@ -1,0 +1,116 @@
+"""The FMUs' own binary: ``fmi2_loader.c``, compiled per FMU at build time.
+
+pythonfmu's library calls the Python C API without being linked against libpython, so
+on its own an FMU loads only into a process that already runs Python.  The loader is
+what the host loads instead (``binaries/linux64/<model>.so``): it brings a shared
+libpython when the process has none, forwards every FMI call to pythonfmu's library
+(kept beside it as ``<model>_pythonfmu.so``), and returns ``fmi2Error`` for the calls
+FMI refuses instead of letting them become ``fmi2Fatal``.  See the C file's header.
+
+Which libpython it loads, in order: the file named by the environment variable
+``WMR_COSIM_LIBPYTHON``; the one of the Python that built the FMU (recorded here and in
+``resources/wmr_cosim_loader.json``); a library of the same name found by the dynamic
+linker; a newer ``libpython3.x.so.1.0``.
+
+Building needs a C compiler (``$CC`` or ``cc``) and a Python built with
+``--enable-shared``; without either, :func:`loader_plan` says why and the FMU keeps
+pythonfmu's library alone, which runs only in Python hosts.
+"""
+
+import os
+import shutil
+import subprocess
+import sysconfig
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = ["SOURCE", "REFUSAL_VR", "LoaderPlan", "loader_plan", "real_library_name", "compile_loader",
+           "MANIFEST_MEMBER"]
+
+from ..fmi2 import LOADER_MANIFEST, REFUSAL_VR
+
+SOURCE = Path(__file__).resolve().parent / "fmi2_loader.c"
+MANIFEST_MEMBER = f"resources/{LOADER_MANIFEST}"
+
+
+@dataclass(frozen=True)
+class LoaderPlan:
+    """How the loader would be built here: the compiler and the libpython recorded, or why not."""
+
+    compiler: str | None
+    libpython: str | None  # the full path of the building Python's shared library
+    soname: str | None
+    problem: str | None  # None: the loader can be built
+
+    def fingerprint(self):
+        return f"loader {self.compiler} {self.libpython} {self.soname} {SOURCE.read_bytes().hex()}\n"
+
+
+def loader_plan():
+    """The :class:`LoaderPlan` of this machine and Python."""
+    cc = os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc"
+    compiler = shutil.which(cc.split()[0]) or shutil.which("cc")
+    soname = sysconfig.get_config_var("INSTSONAME")
+    libdir = sysconfig.get_config_var("LIBDIR")
+    shared = sysconfig.get_config_var("Py_ENABLE_SHARED")
+    path = Path(libdir, soname) if (shared and libdir and soname) else None
+    if compiler is None:
+        return LoaderPlan(None, None, None, "no C compiler (set CC or install gcc)")
+    if path is None or not path.exists():
+        return LoaderPlan(compiler, None, None,
+                          "this Python has no shared libpython (it was built without --enable-shared)")
+    return LoaderPlan(compiler, str(path), soname, None)
+
+
+def real_library_name(model_identifier):
+    """The file name pythonfmu's library gets beside the loader."""
+    return f"{model_identifier}_pythonfmu.so"
+
+
+def _c_string(text):
+    return '"' + str(text).replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _table(model_identifier, variables, plan):
+    """The generated header: names and the variables by value reference."""
+    codes = {"input": "i", "output": "o", "parameter": "p", "calculatedParameter": "c"}
+    types = {"Real": "R", "Integer": "I"}
+    by_vr = sorted(variables, key=lambda v: v[0])
+    if [v[0] for v in by_vr] != list(range(len(by_vr))):
+        raise ValueError(f"{model_identifier}: value references are not 0..{len(by_vr) - 1}")
+    rows = ",\n".join(f"    {{{_c_string(name)}, '{types.get(t, '?')}', '{codes.get(c, 'l')}'}}"
+                       for _, name, t, c in by_vr)
+    return (
+        f"#define WMR_MODEL_NAME {_c_string(model_identifier)}\n"
+        f"#define WMR_REAL_LIBRARY {_c_string(real_library_name(model_identifier))}\n"
+        f"#define WMR_LIBPYTHON {_c_string(plan.libpython)}\n"
+        f"#define WMR_LIBPYTHON_SONAME {_c_string(plan.soname)}\n"
+        f"#define WMR_REFUSAL_VR {REFUSAL_VR}u\n"
+        f"static const wmr_variable WMR_VARIABLES[] = {{\n{rows}\n}};\n"
+    )
+
+
+def _fmi_headers():
+    import fmpy
+
+    return Path(fmpy.__file__).resolve().parent / "c-code"
+
+
+def compile_loader(model_identifier, variables, out_path, plan, work_dir):
+    """Compile the loader of one FMU into ``out_path``.
+
+    ``variables`` holds ``(valueReference, name, type, causality)`` of every model variable.
+    Raises :class:`RuntimeError` with the compiler's message when compiling fails.
+    """
+    work_dir = Path(work_dir)
+    table = work_dir / "wmr_table.h"
+    table.write_text(_table(model_identifier, variables, plan))
+    command = [
+        plan.compiler, "-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-format-truncation",
+        "-fvisibility=hidden", "-Wl,-z,nodelete", f"-I{_fmi_headers()}", f"-I{work_dir}",
+        '-DWMR_TABLE="wmr_table.h"', "-o", str(out_path), str(SOURCE), "-ldl", "-lpthread", "-lm",
+    ]
+    result = subprocess.run(command, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise RuntimeError(f"compiling the FMU loader failed: {result.stderr.strip() or result.stdout.strip()}")
+    return out_path

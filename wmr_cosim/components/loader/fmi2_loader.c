@@ -1,0 +1,574 @@
+/*
+ * The binary of every wmr-cosim FMU: an FMI 2.0 co-simulation library that brings the Python
+ * interpreter the FMU's code runs on, and stands between the host and pythonfmu's library.
+ *
+ * pythonfmu's library (shipped beside this one as WMR_REAL_LIBRARY) calls the Python C API but
+ * is not linked against libpython: it works only in a process that already holds an interpreter.
+ * This library, loaded by the host as binaries/<platform>/<modelIdentifier>.so:
+ *
+ *  - uses the host's interpreter when the process has one (a Python host never gets a second
+ *    one), and otherwise loads a shared libpython, from the first of: the file named by the
+ *    environment variable WMR_COSIM_LIBPYTHON, the file recorded at build (WMR_LIBPYTHON), the
+ *    library of that name found by the dynamic linker (WMR_LIBPYTHON_SONAME), newer 3.x ones;
+ *    it initializes it without signal handlers and without `site` (the FMU's code is standard
+ *    library only), and never finalizes it;
+ *  - refuses what FMI forbids, with fmi2Error and a log line, before pythonfmu sees it (there,
+ *    any Python exception is fmi2Fatal and destroys the instance): unknown value references,
+ *    wrong types, setting an output, a calculated parameter, or a parameter after
+ *    initialization, calls out of order; a step the FMU's code refuses (fmi2Discard from
+ *    pythonfmu) becomes fmi2Error; parameters refused at fmi2ExitInitializationMode leave the
+ *    instance in initialization mode (the slave answers the reserved Integer WMR_REFUSAL_VR);
+ *  - always passes warnings and errors to the host's logger, the rest only with logging on;
+ *  - after fmi2Fatal, frees nothing in fmi2FreeInstance (pythonfmu has already released the
+ *    instance's Python objects and would release them again);
+ *  - is never unloaded (-z nodelete), nor is pythonfmu's library or libpython: unloading them
+ *    corrupts the heap of the process.
+ *
+ * Compiled per FMU by wmr_cosim.components.loader with -DWMR_TABLE="<generated header>".
+ */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <limits.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+/* The generated table: WMR_MODEL_NAME, WMR_REAL_LIBRARY, WMR_LIBPYTHON, WMR_LIBPYTHON_SONAME,
+ * WMR_REFUSAL_VR, and WMR_VARIABLES[] = {name, type, causality} indexed by value reference. */
+typedef struct { const char *name; char type; char causality; } wmr_variable;
+enum { TYPE_REAL = 'R', TYPE_INTEGER = 'I' };
+enum { C_INPUT = 'i', C_OUTPUT = 'o', C_PARAMETER = 'p', C_CALCULATED = 'c', C_LOCAL = 'l' };
+#include WMR_TABLE
+
+#define N_VARIABLES (sizeof WMR_VARIABLES / sizeof WMR_VARIABLES[0])
+
+/* ---- the real library ------------------------------------------------------------------ */
+
+#define REAL_FUNCTIONS(X) \
+    X(fmi2InstantiateTYPE, fmi2Instantiate) X(fmi2FreeInstanceTYPE, fmi2FreeInstance) \
+    X(fmi2SetupExperimentTYPE, fmi2SetupExperiment) \
+    X(fmi2EnterInitializationModeTYPE, fmi2EnterInitializationMode) \
+    X(fmi2ExitInitializationModeTYPE, fmi2ExitInitializationMode) \
+    X(fmi2TerminateTYPE, fmi2Terminate) X(fmi2ResetTYPE, fmi2Reset) \
+    X(fmi2GetRealTYPE, fmi2GetReal) X(fmi2GetIntegerTYPE, fmi2GetInteger) \
+    X(fmi2SetRealTYPE, fmi2SetReal) X(fmi2SetIntegerTYPE, fmi2SetInteger) \
+    X(fmi2GetFMUstateTYPE, fmi2GetFMUstate) X(fmi2SetFMUstateTYPE, fmi2SetFMUstate) \
+    X(fmi2FreeFMUstateTYPE, fmi2FreeFMUstate) \
+    X(fmi2SerializedFMUstateSizeTYPE, fmi2SerializedFMUstateSize) \
+    X(fmi2SerializeFMUstateTYPE, fmi2SerializeFMUstate) \
+    X(fmi2DeSerializeFMUstateTYPE, fmi2DeSerializeFMUstate) \
+    X(fmi2DoStepTYPE, fmi2DoStep) X(fmi2GetRealStatusTYPE, fmi2GetRealStatus) \
+    X(fmi2GetBooleanStatusTYPE, fmi2GetBooleanStatus)
+
+static struct {
+#define FIELD(type, name) type *name;
+    REAL_FUNCTIONS(FIELD)
+#undef FIELD
+} real;
+
+static pthread_once_t load_once = PTHREAD_ONCE_INIT;
+static char load_error[8192];  /* empty when the real library and an interpreter are ready */
+
+static int interpreter_in_process(void) { return dlsym(RTLD_DEFAULT, "Py_IsInitialized") != NULL; }
+
+static void append_tried(char *tried, size_t size, const char *what, const char *why) {
+    size_t used = strlen(tried);
+    snprintf(tried + used, size - used, "%s%s (%s)", used ? "; " : "", what, why);
+}
+
+/* Load a libpython for the whole process; 1 on success. */
+static int try_libpython(const char *name, char *tried, size_t size) {
+    if (!name || !*name) return 0;
+    if (dlopen(name, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE)) return 1;
+    const char *why = dlerror();
+    append_tried(tried, size, name, why ? why : "not loadable");
+    return 0;
+}
+
+static int is_file(const char *path) {
+    FILE *f = fopen(path, "r");
+    if (f) fclose(f);
+    return f != NULL;
+}
+
+/* The installation a libpython belongs to: the nearest folder above it with lib/pythonX.Y/os.py
+ * (<prefix>/lib/libpython3.11.so.1.0 and Debian's /usr/lib/<triplet>/ alike). An embedded
+ * interpreter left to itself looks for "python3" on PATH instead, which may be another Python. */
+static int python_home(const char *library, char *home, size_t size) {
+    char version[32], dir[4096], probe[4200];
+    const char *base = strrchr(library, '/');
+    base = base ? base + 1 : library;
+    if (sscanf(base, "lib%31[python0-9.]", version) != 1) return 0;
+    size_t n = strlen(version);
+    while (n && version[n - 1] == '.') version[--n] = 0;  /* "python3.11.so" -> "python3.11" */
+    char *so = strstr(version, ".so");
+    if (so) *so = 0;
+    snprintf(dir, sizeof dir, "%s", library);
+    for (int up = 0; up < 4; up++) {
+        char *slash = strrchr(dir, '/');
+        if (!slash) return 0;
+        *slash = 0;
+        snprintf(probe, sizeof probe, "%s/lib/%s/os.py", dir, version);
+        if (is_file(probe)) {
+            snprintf(home, size, "%s", dir);
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* Start the interpreter that was loaded: its own home, no signal handlers, no site, GIL released. */
+static int start_interpreter(void) {
+    int (*is_initialized)(void) = (int (*)(void))dlsym(RTLD_DEFAULT, "Py_IsInitialized");
+    void (*initialize_ex)(int) = (void (*)(int))dlsym(RTLD_DEFAULT, "Py_InitializeEx");
+    void *(*save_thread)(void) = (void *(*)(void))dlsym(RTLD_DEFAULT, "PyEval_SaveThread");
+    void *(*decode_locale)(const char *, size_t *) =
+        (void *(*)(const char *, size_t *))dlsym(RTLD_DEFAULT, "Py_DecodeLocale");
+    void (*set_home)(const void *) = (void (*)(const void *))dlsym(RTLD_DEFAULT, "Py_SetPythonHome");
+    int *no_site = (int *)dlsym(RTLD_DEFAULT, "Py_NoSiteFlag");
+    if (!is_initialized || !initialize_ex || !save_thread) return 0;
+    if (!is_initialized()) {
+        Dl_info lib;
+        char home[4096];
+        if (!getenv("PYTHONHOME") && set_home && decode_locale && dladdr((void *)initialize_ex, &lib) &&
+            lib.dli_fname) {
+            char real_path[4096];
+            if (realpath(lib.dli_fname, real_path) && python_home(real_path, home, sizeof home)) {
+                void *wide = decode_locale(home, NULL);  /* kept for the life of the process */
+                if (wide) set_home(wide);
+            }
+        }
+        if (no_site && !getenv("WMR_COSIM_PYTHON_SITE")) *no_site = 1;
+        initialize_ex(0);
+        save_thread();  /* pythonfmu takes the GIL with PyGILState_Ensure in every call */
+    }
+    return 1;
+}
+
+static void load(void) {
+    if (!interpreter_in_process()) {
+        char tried[1536] = "";
+        static const char *newer[] = {"libpython3.12.so.1.0", "libpython3.13.so.1.0",
+                                      "libpython3.14.so.1.0", NULL};
+        const char *named = getenv("WMR_COSIM_LIBPYTHON");
+        int found = try_libpython(named, tried, sizeof tried);
+        if (!found) found = try_libpython(WMR_LIBPYTHON, tried, sizeof tried);
+        if (!found) found = try_libpython(WMR_LIBPYTHON_SONAME, tried, sizeof tried);
+        for (const char **n = newer; !found && *n; n++)
+            if (strcmp(*n, WMR_LIBPYTHON_SONAME) > 0) found = try_libpython(*n, tried, sizeof tried);
+        if (!found) {
+            snprintf(load_error, sizeof load_error,
+                     "no Python interpreter for this FMU (its model is Python code): tried %s; "
+                     "install a Python 3 with its shared library (Debian: libpython3.11) or set "
+                     "WMR_COSIM_LIBPYTHON to the path of a libpython3.x.so",
+                     tried);
+            return;
+        }
+        if (!start_interpreter()) {
+            snprintf(load_error, sizeof load_error, "the loaded libpython has no Py_InitializeEx");
+            return;
+        }
+    }
+    Dl_info self;
+    if (!dladdr((void *)&load, &self) || !self.dli_fname) {
+        snprintf(load_error, sizeof load_error, "cannot find the folder of the FMU's library");
+        return;
+    }
+    char path[4096];
+    const char *slash = strrchr(self.dli_fname, '/');
+    int dir = slash ? (int)(slash - self.dli_fname) : 1;
+    snprintf(path, sizeof path, "%.*s/%s", dir, slash ? self.dli_fname : ".", WMR_REAL_LIBRARY);
+    void *handle = dlopen(path, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
+    if (!handle) {
+        snprintf(load_error, sizeof load_error, "cannot load %s: %s", path, dlerror());
+        return;
+    }
+#define RESOLVE(type, name)                                                                  \
+    real.name = (type *)dlsym(handle, #name);                                                \
+    if (!real.name) {                                                                        \
+        snprintf(load_error, sizeof load_error, "%s lacks %s", path, #name);                 \
+        return;                                                                              \
+    }
+    REAL_FUNCTIONS(RESOLVE)
+#undef RESOLVE
+}
+
+/* ---- instances ------------------------------------------------------------------------- */
+
+enum phase { INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED, LOST };
+static const char *PHASE_NAMES[] = {"instantiated", "initialization mode", "step mode",
+                                    "terminated", "lost after a fatal error"};
+
+typedef struct {
+    fmi2Component inner;
+    fmi2CallbackFunctions host;   /* the host's callbacks */
+    fmi2CallbackFunctions ours;   /* what pythonfmu gets: our logger, the host's memory */
+    char *name;
+    int logging;                  /* the host's debug logging */
+    enum phase phase;
+} instance;
+
+/* The host's logger gets the finished text as its format, each '%' doubled: right for a host
+ * that formats the message and for one that prints it as it is (most hosts written over an FFI). */
+static void tell_host(const instance *w, fmi2Status status, const char *category, const char *text) {
+    char escaped[2048];
+    size_t j = 0;
+    for (const char *c = text; *c && j + 2 < sizeof escaped; c++) {
+        if (*c == '%') escaped[j++] = '%';
+        escaped[j++] = *c;
+    }
+    escaped[j] = 0;
+    w->host.logger(w->host.componentEnvironment, w->name, status, category, escaped);
+}
+
+static void say(const instance *w, fmi2Status status, const char *category, const char *fmt, ...) {
+    if (!w->host.logger) return;
+    char text[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(text, sizeof text, fmt, ap);
+    va_end(ap);
+    tell_host(w, status, category, text);
+}
+
+#define REFUSE(w, ...) (say((w), fmi2Error, "logStatusError", __VA_ARGS__), fmi2Error)
+
+/* pythonfmu's messages are text, not formats: pass them on as such. */
+static void relay(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
+                  fmi2String category, fmi2String message, ...) {
+    const instance *w = (const instance *)env;
+    (void)name;
+    if (!w || !w->host.logger || (status < fmi2Warning && !w->logging)) return;
+    tell_host(w, status, category && *category ? category : "logAll", message ? message : "");
+}
+
+/* A status from pythonfmu: remember a fatal one (the instance is gone). */
+static fmi2Status passed(instance *w, fmi2Status status) {
+    if (status == fmi2Fatal) w->phase = LOST;
+    return status;
+}
+
+/* What the slave says of the last call: bit 0 refused (it has logged why), bit 1 initialized. */
+enum { REFUSED = 1, INITIALIZED = 2 };
+static int slave_status(instance *w) {
+    const fmi2ValueReference vr = WMR_REFUSAL_VR;
+    fmi2Integer code = 0;
+    fmi2Status status = real.fmi2GetInteger(w->inner, &vr, 1, &code);
+    if (status == fmi2Fatal) w->phase = LOST;
+    return status != fmi2OK ? REFUSED : code;
+}
+
+static fmi2Status usable(instance *w, const char *call) {
+    if (!w) return fmi2Error;
+    if (w->phase == LOST) {
+        say(w, fmi2Fatal, "logStatusFatal", "%s: the instance was lost after a fatal error", call);
+        return fmi2Fatal;
+    }
+    return fmi2OK;
+}
+
+static fmi2Status in_phase(instance *w, const char *call, int allowed) {
+    fmi2Status s = usable(w, call);
+    if (s != fmi2OK) return s;
+    if (!(allowed & (1 << w->phase)))
+        return REFUSE(w, "%s is not allowed in %s", call, PHASE_NAMES[w->phase]);
+    return fmi2OK;
+}
+#define IN(p) (1 << (p))
+
+static fmi2Status check_references(instance *w, const char *call, const fmi2ValueReference vr[],
+                                   size_t nvr, char type, int setting) {
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] >= N_VARIABLES) return REFUSE(w, "%s: no variable has valueReference %u", call, vr[i]);
+        const wmr_variable *v = &WMR_VARIABLES[vr[i]];
+        if (v->type != type)
+            return REFUSE(w, "%s: variable %s (valueReference %u) is %s", call, v->name, vr[i],
+                          v->type == TYPE_REAL ? "Real" : "Integer");
+        if (!setting) continue;
+        if (v->causality != C_INPUT && v->causality != C_PARAMETER)
+            return REFUSE(w, "%s: %s is %s: it cannot be set", call, v->name,
+                          v->causality == C_OUTPUT       ? "an output"
+                          : v->causality == C_CALCULATED ? "a calculated parameter"
+                                                         : "a local variable");
+        if (v->causality == C_PARAMETER && w->phase != INSTANTIATED && w->phase != INITIALIZATION)
+            return REFUSE(w, "%s: parameter %s is fixed: it cannot change after initialization", call,
+                          v->name);
+    }
+    return fmi2OK;
+}
+
+/* ---- FMI 2.0 ------------------------------------------------------------------------- */
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn) {
+    const char *name = instanceName ? instanceName : "";
+    if (!functions || !functions->logger) return NULL;  /* FMI 2.0 requires a logger */
+    pthread_once(&load_once, load);
+    if (load_error[0]) {
+        instance host_only = {.host = *functions, .name = (char *)name};
+        say(&host_only, fmi2Fatal, "logStatusFatal", "%s: %s", WMR_MODEL_NAME, load_error);
+        return NULL;
+    }
+    if (fmuType != fmi2CoSimulation) {
+        instance host_only = {.host = *functions, .name = (char *)name};
+        say(&host_only, fmi2Error, "logStatusError",
+            "%s is a co-simulation FMU: it cannot be instantiated for model exchange", WMR_MODEL_NAME);
+        return NULL;
+    }
+    instance *w = calloc(1, sizeof *w);
+    if (!w || !(w->name = strdup(name))) {
+        free(w);
+        return NULL;
+    }
+    w->host = *functions;
+    w->ours = *functions;
+    w->ours.logger = relay;
+    w->ours.componentEnvironment = w;
+    w->logging = loggingOn == fmi2True;
+    w->inner = real.fmi2Instantiate(name, fmuType, fmuGUID, fmuResourceLocation, &w->ours, visible,
+                                    fmi2True);
+    if (!w->inner) {
+        free(w->name);
+        free(w);
+        return NULL;
+    }
+    return w;
+}
+
+void fmi2FreeInstance(fmi2Component c) {
+    instance *w = (instance *)c;
+    if (!w) return;
+    if (w->phase != LOST) real.fmi2FreeInstance(w->inner);
+    free(w->name);
+    free(w);
+}
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[]) {
+    instance *w = (instance *)c;
+    fmi2Status s = usable(w, "fmi2SetDebugLogging");
+    (void)nCategories, (void)categories;
+    if (s == fmi2OK) w->logging = loggingOn == fmi2True;
+    return s;
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+    instance *w = (instance *)c;
+    fmi2Status s = in_phase(w, "fmi2SetupExperiment", IN(INSTANTIATED));
+    if (s != fmi2OK) return s;
+    if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime)))
+        return REFUSE(w, "fmi2SetupExperiment: start time %g and stop time %g do not make an interval",
+                      startTime, stopTimeDefined ? stopTime : INFINITY);
+    return passed(w, real.fmi2SetupExperiment(w->inner, toleranceDefined, tolerance, startTime,
+                                              stopTimeDefined, stopTime));
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    instance *w = (instance *)c;
+    fmi2Status s = in_phase(w, "fmi2EnterInitializationMode", IN(INSTANTIATED));
+    if (s != fmi2OK) return s;
+    s = passed(w, real.fmi2EnterInitializationMode(w->inner));
+    if (s <= fmi2Warning) w->phase = INITIALIZATION;
+    return s;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    instance *w = (instance *)c;
+    fmi2Status s = in_phase(w, "fmi2ExitInitializationMode", IN(INITIALIZATION));
+    if (s != fmi2OK) return s;
+    s = passed(w, real.fmi2ExitInitializationMode(w->inner));
+    if (s > fmi2Warning) return s;
+    if (slave_status(w) & REFUSED) return w->phase == LOST ? fmi2Fatal : fmi2Error;  /* still initializing */
+    w->phase = STEPPING;
+    return s;
+}
+
+fmi2Status fmi2Terminate(fmi2Component c) {
+    instance *w = (instance *)c;
+    fmi2Status s = in_phase(w, "fmi2Terminate", IN(STEPPING));
+    if (s != fmi2OK) return s;
+    s = passed(w, real.fmi2Terminate(w->inner));
+    if (s <= fmi2Warning) w->phase = TERMINATED;
+    return s;
+}
+
+fmi2Status fmi2Reset(fmi2Component c) {
+    instance *w = (instance *)c;
+    fmi2Status s = usable(w, "fmi2Reset");
+    if (s != fmi2OK) return s;
+    s = passed(w, real.fmi2Reset(w->inner));
+    if (s <= fmi2Warning) w->phase = INSTANTIATED;
+    return s;
+}
+
+#define ANY_PHASE (IN(INSTANTIATED) | IN(INITIALIZATION) | IN(STEPPING) | IN(TERMINATED))
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    instance *w = (instance *)c;
+    fmi2Status s = in_phase(w, "fmi2GetReal", ANY_PHASE);
+    if (s == fmi2OK) s = check_references(w, "fmi2GetReal", vr, nvr, TYPE_REAL, 0);
+    return s != fmi2OK ? s : passed(w, real.fmi2GetReal(w->inner, vr, nvr, value));
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          fmi2Integer value[]) {
+    instance *w = (instance *)c;
+    fmi2Status s = in_phase(w, "fmi2GetInteger", ANY_PHASE);
+    if (s == fmi2OK) s = check_references(w, "fmi2GetInteger", vr, nvr, TYPE_INTEGER, 0);
+    return s != fmi2OK ? s : passed(w, real.fmi2GetInteger(w->inner, vr, nvr, value));
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                       const fmi2Real value[]) {
+    instance *w = (instance *)c;
+    fmi2Status s = in_phase(w, "fmi2SetReal", IN(INSTANTIATED) | IN(INITIALIZATION) | IN(STEPPING));
+    if (s == fmi2OK) s = check_references(w, "fmi2SetReal", vr, nvr, TYPE_REAL, 1);
+    return s != fmi2OK ? s : passed(w, real.fmi2SetReal(w->inner, vr, nvr, value));
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          const fmi2Integer value[]) {
+    instance *w = (instance *)c;
+    fmi2Status s = in_phase(w, "fmi2SetInteger", IN(INSTANTIATED) | IN(INITIALIZATION) | IN(STEPPING));
+    if (s == fmi2OK) s = check_references(w, "fmi2SetInteger", vr, nvr, TYPE_INTEGER, 1);
+    return s != fmi2OK ? s : passed(w, real.fmi2SetInteger(w->inner, vr, nvr, value));
+}
+
+/* The FMUs have no Boolean or String variables: only empty lists are accepted. */
+#define NO_VARIABLES_OF(call, T, vtype, constness)                                             \
+    fmi2Status call(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,                \
+                    constness vtype value[]) {                                                 \
+        instance *w = (instance *)c;                                                           \
+        fmi2Status s = usable(w, #call);                                                       \
+        (void)value;                                                                           \
+        if (s != fmi2OK || nvr == 0) return s;                                                 \
+        return REFUSE(w, "%s: no " T " variable has valueReference %u", #call, vr[0]);         \
+    }
+NO_VARIABLES_OF(fmi2GetBoolean, "Boolean", fmi2Boolean, )
+NO_VARIABLES_OF(fmi2SetBoolean, "Boolean", fmi2Boolean, const)
+NO_VARIABLES_OF(fmi2GetString, "String", fmi2String, )
+NO_VARIABLES_OF(fmi2SetString, "String", fmi2String, const)
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    instance *w = (instance *)c;
+    fmi2Status s = usable(w, "fmi2GetFMUstate");
+    return s != fmi2OK ? s : passed(w, real.fmi2GetFMUstate(w->inner, state));
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+    instance *w = (instance *)c;
+    fmi2Status s = usable(w, "fmi2SetFMUstate");
+    if (s != fmi2OK) return s;
+    if (!state) return REFUSE(w, "fmi2SetFMUstate: no state given");
+    s = passed(w, real.fmi2SetFMUstate(w->inner, state));
+    if (s > fmi2Warning) return s;
+    int code = slave_status(w);
+    if (code & REFUSED) return w->phase == LOST ? fmi2Fatal : fmi2Error;
+    if (code & INITIALIZED) w->phase = STEPPING;
+    return s;
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    instance *w = (instance *)c;
+    fmi2Status s = usable(w, "fmi2FreeFMUstate");
+    if (s != fmi2OK || !state || !*state) return s;
+    return passed(w, real.fmi2FreeFMUstate(w->inner, state));
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
+    instance *w = (instance *)c;
+    fmi2Status s = usable(w, "fmi2SerializedFMUstateSize");
+    return s != fmi2OK ? s : passed(w, real.fmi2SerializedFMUstateSize(w->inner, state, size));
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
+    instance *w = (instance *)c;
+    fmi2Status s = usable(w, "fmi2SerializeFMUstate");
+    return s != fmi2OK ? s : passed(w, real.fmi2SerializeFMUstate(w->inner, state, bytes, size));
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size,
+                                   fmi2FMUstate *state) {
+    instance *w = (instance *)c;
+    fmi2Status s = usable(w, "fmi2DeSerializeFMUstate");
+    return s != fmi2OK ? s : passed(w, real.fmi2DeSerializeFMUstate(w->inner, bytes, size, state));
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
+                                        size_t nUnknown, const fmi2ValueReference vKnown_ref[],
+                                        size_t nKnown, const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
+    (void)vUnknown_ref, (void)nUnknown, (void)vKnown_ref, (void)nKnown, (void)dvKnown, (void)dvUnknown;
+    instance *w = (instance *)c;
+    fmi2Status s = usable(w, "fmi2GetDirectionalDerivative");
+    return s != fmi2OK ? s : REFUSE(w, "fmi2GetDirectionalDerivative is not provided");
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+    (void)vr, (void)nvr, (void)order, (void)value;
+    instance *w = (instance *)c;
+    fmi2Status s = usable(w, "fmi2SetRealInputDerivatives");
+    return s != fmi2OK ? s : REFUSE(w, "fmi2SetRealInputDerivatives is not provided (canInterpolateInputs is false)");
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[]) {
+    (void)vr, (void)nvr, (void)order, (void)value;
+    instance *w = (instance *)c;
+    fmi2Status s = usable(w, "fmi2GetRealOutputDerivatives");
+    return s != fmi2OK ? s : REFUSE(w, "fmi2GetRealOutputDerivatives is not provided (maxOutputDerivativeOrder is 0)");
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
+                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    instance *w = (instance *)c;
+    fmi2Status s = in_phase(w, "fmi2DoStep", IN(STEPPING));
+    if (s != fmi2OK) return s;
+    if (!(communicationStepSize > 0) || !isfinite(communicationStepSize) ||
+        !isfinite(currentCommunicationPoint))
+        return REFUSE(w, "fmi2DoStep: communication step %g s at t = %g s: the step must be finite and > 0",
+                      communicationStepSize, currentCommunicationPoint);
+    s = passed(w, real.fmi2DoStep(w->inner, currentCommunicationPoint, communicationStepSize,
+                                  noSetFMUStatePriorToCurrentPoint));
+    return s == fmi2Discard ? fmi2Error : s;  /* the slave refused the step and said why */
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c) {
+    instance *w = (instance *)c;
+    fmi2Status s = usable(w, "fmi2CancelStep");
+    return s != fmi2OK ? s : REFUSE(w, "fmi2CancelStep: steps are never asynchronous here");
+}
+
+/* Only asynchronous steps (never taken here) have a status to ask; the rest is pythonfmu's. */
+#define NO_STATUS_OF(call, vtype)                                                              \
+    fmi2Status call(fmi2Component c, const fmi2StatusKind s, vtype *value) {                   \
+        instance *w = (instance *)c;                                                           \
+        fmi2Status r = usable(w, #call);                                                       \
+        (void)s, (void)value;                                                                  \
+        return r != fmi2OK ? r : fmi2Discard;                                                  \
+    }
+NO_STATUS_OF(fmi2GetStatus, fmi2Status)
+NO_STATUS_OF(fmi2GetIntegerStatus, fmi2Integer)
+NO_STATUS_OF(fmi2GetStringStatus, fmi2String)
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    instance *w = (instance *)c;
+    fmi2Status r = usable(w, "fmi2GetRealStatus");
+    return r != fmi2OK ? r : passed(w, real.fmi2GetRealStatus(w->inner, s, value));
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    instance *w = (instance *)c;
+    fmi2Status r = usable(w, "fmi2GetBooleanStatus");
+    return r != fmi2OK ? r : passed(w, real.fmi2GetBooleanStatus(w->inner, s, value));
+}
