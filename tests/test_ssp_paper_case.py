@@ -14,7 +14,7 @@ from wmr_cosim.components.plant_fmu import interface as plant_interface
 from wmr_cosim.core import paper_case
 from wmr_cosim.core.errors import UserError
 from wmr_cosim.ssp.model import MasterSettings
-from wmr_cosim.ssp.paper_case import paper_case_structure, write_paper_case
+from wmr_cosim.ssp.paper_case import PARAMETER_SET, paper_case_structure, write_paper_case
 from wmr_cosim.ssp.schema import SSD_SCHEMA, SSV_SCHEMA, schema_dir
 from wmr_cosim.ssp.ssd import open_ssp, read_structure
 
@@ -70,7 +70,7 @@ def test_fmpy_reads_the_paper_case(ssp):
     assert [(c.startElement, c.startConnector, c.endElement, c.endConnector)
             for c in description.system.connections] == FIG_3
     sets = {c.name: c.parameterBindings[0].parameterValues[0] for c in description.system.elements}
-    assert {name: s.name for name, s in sets.items()} == {e: e for e in ELEMENTS}
+    assert {name: s.name for name, s in sets.items()} == {e: PARAMETER_SET for e in ELEMENTS}  # one set
     b_e = {name: next(p for p in sets[name].parameters if p.name == "B_e") for name in ("pifc_v", "pifc_theta")}
     assert (float(b_e["pifc_v"].value), float(b_e["pifc_theta"].value)) == (0.3, 0.45)
     n_obstacles = next(p for p in sets["planner"].parameters if p.name == "n_obstacles")

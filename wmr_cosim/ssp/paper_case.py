@@ -3,6 +3,9 @@
 Connectors are every input and output of each FMU, as its interface table declares them;
 parameter values come from :mod:`wmr_cosim.core.paper_case` (docs/cosimulation.md), each with
 the unit of its FMU variable, one ``.ssv`` per element at ``resources/<element>.ssv``.
+Every ``.ssv`` holds a parameter set of the same name, :data:`PARAMETER_SET`: engines
+that treat set names as alternative configurations (ecos applies only the set named at
+``init``, libcosim also has named sets) then find every binding under that one name.
 The default experiment is the paper's, t in [0, 1200] s, stepped at the sampling
 period h = 0.1 s with Gauss-Seidel (the orchestrator derives the order from the
 connections: planner, controllers, plant).
@@ -25,11 +28,13 @@ from ..core.planner import INCREMENT_BACKWARD
 from .model import Component, Connection, Connector, MasterSettings, ParameterValue, SystemStructure
 from .ssd import SSD_NAME, ssd_bytes, ssv_bytes, write_ssp
 
-__all__ = ["SSP_NAME", "ELEMENTS", "CONNECTIONS", "paper_case_structure", "write_paper_case"]
+__all__ = ["SSP_NAME", "PARAMETER_SET", "ELEMENTS", "CONNECTIONS", "paper_case_structure", "write_paper_case"]
 
 SSP_NAME = "paper_case.ssp"
+# The name of every element's parameter set: one configuration, the paper case.
+PARAMETER_SET = "paper_case"
 # The fingerprint covers this tag too: change it when the archive's layout changes.
-_LAYOUT = "wmr-cosim paper_case.ssp 1"
+_LAYOUT = "wmr-cosim paper_case.ssp 2"
 
 _INTERFACES = {
     "planner": planner_interface,
@@ -134,7 +139,8 @@ def paper_case_structure():
     """The :class:`SystemStructure` of Fig. 3 with the values of the paper case (docs/cosimulation.md).
 
     Elements in the order of :data:`ELEMENTS`, connections in the order of :data:`CONNECTIONS`;
-    each element binds one parameter set named after it, by reference to ``resources/<element>.ssv``.
+    each element binds one parameter set named :data:`PARAMETER_SET`, by reference to
+    ``resources/<element>.ssv``.
     """
     components = []
     for element, (fmu_type, description) in ELEMENTS.items():
@@ -142,7 +148,7 @@ def paper_case_structure():
                       if v.causality in ("input", "output")]
         entries = _parameter_values(fmu_type, _VALUES[element]())
         components.append(Component(element, _source(fmu_type), connectors=connectors,
-                                    parameter_sets=[(element, entries, f"resources/{element}.ssv")],
+                                    parameter_sets=[(PARAMETER_SET, entries, f"resources/{element}.ssv")],
                                     description=description))
     used = {c.unit for component in components for c in component.connectors}
     used |= {e.unit for component in components for _, entries, _ in component.parameter_sets for e in entries
