@@ -40,7 +40,7 @@ def test_model_description_is_complete(fmu_dir, name):
     for v in md.modelVariables:
         assert v.description, v.name
         if v.type == "Real":
-            assert v.unit in units, v.name
+            assert v.unit is None or v.unit in units, v.name  # None: in the units of the loop (PI-FC)
         else:
             assert v.variability in ("fixed", "discrete"), v.name
     outputs = [v for v in md.modelVariables if v.causality == "output"]

@@ -87,7 +87,7 @@ def test_connectors_are_the_fmu_inputs_and_outputs(ssp):
     assert [(c.name, c.kind, c.type, c.unit) for c in plant.connectors] == [
         (v.name, v.causality, "Real", v.unit) for v in plant_interface.VARIABLES if v.causality in ("input", "output")]
     assert [c.name for c in structure.component("pifc_theta").connectors] == ["r", "y", "u", "r_f", "e"]
-    assert {c.unit for comp in structure.components for c in comp.connectors} <= set(structure.units)
+    assert {c.unit for comp in structure.components for c in comp.connectors} - {None} <= set(structure.units)
     assert structure.units["m/s"] == {"m": 1, "s": -1}
 
 

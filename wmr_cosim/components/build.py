@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..fileio import atomic_write
+from .interface import unit_label
 
 __all__ = ["COMPONENTS", "Component", "BuildResult", "build_fmu", "build_all", "fmu_path", "fingerprint_of", "fingerprint_in",
            "FINGERPRINT_MEMBER"]
@@ -135,7 +136,7 @@ def _documentation(component, doc_dir):
     interface = importlib.import_module(f"wmr_cosim.components.{component.folder.name}.interface")
     rows = "\n".join(
         "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>".format(
-            html.escape(v.name), v.causality, html.escape(v.unit or f"Integer {v.min}..{v.max}"),
+            html.escape(v.name), v.causality, html.escape(unit_label(v)),
             "calculated" if v.start is None else f"{v.start:.10g}", html.escape(v.description))
         for v in interface.VARIABLES
     )

@@ -18,13 +18,15 @@ __all__ = [
     "calculated_parameter",
     "real_input",
     "real_output",
+    "unit_label",
     "interface_table",
 ]
 
 Variable = namedtuple("Variable", "name causality variability type start unit description min max")
 Variable.__doc__ = (
     "One FMU variable: name, FMI causality and variability, type ('Real' or 'Integer'), "
-    "start value (None where FMI forbids one), SI unit (Real only), description, and for "
+    "start value (None where FMI forbids one), SI unit (Real only; None declares none, for "
+    "values in the units of whatever they are connected to), description, and for "
     "Integers the allowed range min..max."
 )
 
@@ -67,14 +69,17 @@ def real_output(name, unit, description, variability):
     return Variable(name, "output", variability, "Real", None, unit, description, None, None)
 
 
+def unit_label(v):
+    """What the unit column of an interface table shows for ``v``: its unit, its range, or none."""
+    if v.type == "Integer":
+        return f"Integer {v.min}..{v.max}"
+    return "(none)" if v.unit is None else v.unit
+
+
 def interface_table(variables):
     """The interface as a Markdown table: name, causality, unit, default, description."""
     lines = ["| name | causality | unit | default | description |", "|---|---|---|---|---|"]
     for v in variables:
-        if v.type == "Integer":
-            unit = f"Integer {v.min}..{v.max}"
-        else:
-            unit = v.unit
         default = "calculated" if v.start is None else f"{v.start:.10g}"
-        lines.append(f"| `{v.name}` | {v.causality} | {unit} | {default} | {v.description} |")
+        lines.append(f"| `{v.name}` | {v.causality} | {unit_label(v)} | {default} | {v.description} |")
     return "\n".join(lines) + "\n"

@@ -4,7 +4,9 @@ Loading checks everything that can be checked before any FMU runs:
 
 * every connection joins an existing output to an existing input of the same type
   (the connectors are declared in the SSD and the variables exist in the FMU with that
-  causality), each input is fed once, and units agree where both sides declare one;
+  causality), each input is fed once, and the units of its two ends are equal wherever both
+  declare one (:func:`_end_unit`: a connector's unit is the SSD's or else the FMU's, and the
+  two must not differ; "1" is a unit like any other, only a missing unit matches anything);
 * every parameter binding names a variable of the FMU that may be set (a name that
   matches none is ignored, as SSP specifies, with a warning);
 * inputs left unconnected are listed (they keep their start values).
@@ -204,6 +206,14 @@ def load_system(package):
     return LoadedSystem(structure, elements, links, unconnected, warnings)
 
 
+def _end_unit(connection, element, connector, var):
+    """The unit one end of ``connection`` declares (None: none), its SSD connector and FMU variable agreeing."""
+    if connector.unit is not None and var.unit is not None and connector.unit != var.unit:
+        raise UserError(f"connection {connection}: connector {element}.{connector.name} is declared in unit "
+                        f"{connector.unit!r} but the FMU variable is in unit {var.unit!r}")
+    return connector.unit if connector.unit is not None else var.unit
+
+
 def _check_wiring(structure, elements):
     links = []
     fed = {}
@@ -230,10 +240,11 @@ def _check_wiring(structure, elements):
             raise UserError(f"connection {c}: joins {v_out.type} to {v_in.type}")
         if v_out.type != "Real":
             raise UserError(f"connection {c}: only Real connections are supported, this one is {v_out.type}")
-        unit_out = c_out.unit or v_out.unit
-        unit_in = c_in.unit or v_in.unit
-        if unit_out and unit_in and unit_out != unit_in and "1" not in (unit_out, unit_in):
-            raise UserError(f"connection {c}: joins unit {unit_out} to unit {unit_in}")
+        unit_out = _end_unit(c, c.start_element, c_out, v_out)
+        unit_in = _end_unit(c, c.end_element, c_in, v_in)
+        if unit_out is not None and unit_in is not None and unit_out != unit_in:
+            raise UserError(f"connection {c}: {c.start_element}.{c.start_connector} is in unit {unit_out!r}, "
+                            f"{c.end_element}.{c.end_connector} in unit {unit_in!r}; declared units must agree")
         target = (c.end_element, c.end_connector)
         if target in fed:
             raise UserError(f"connection {c}: {'.'.join(target)} is already fed by {fed[target]}")
