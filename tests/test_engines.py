@@ -67,39 +67,38 @@ def test_the_run_compared_is_a_real_one(jacobi):
     assert np.ptp(jacobi[:, 4]) > 0.1  # the heading controller works
 
 
-def test_ecos_runs_the_archive_as_written(ssp, step_size, jacobi):
-    ecospy = engine("ecospy")
+def ecos_run(ecospy, ssp, stop_time, step_size, parameter_set=PARAMETER_SET):
+    """ecos on ``ssp``: rows at t_k = k h, k = 0..N (``parameter_set`` None: a plain init())."""
     ecospy.EcosLib.set_log_level("warn")
-    n_steps = round(STOP_TIME / step_size)
     with ecospy.EcosSimulation(ssp_path=str(ssp), step_size=step_size) as sim:
-        sim.init(parameter_set=PARAMETER_SET)
-        assert (sim.get_real("pifc_v::B_e"), sim.get_real("pifc_theta::B_e")) == (0.3, 0.45)  # both bindings
+        sim.init(parameter_set=parameter_set) if parameter_set else sim.init()
         rows = [[sim.get_real(f"{e}::{v}") for e, v in SIGNALS]]
-        for _ in range(n_steps):
+        for _ in range(round(stop_time / step_size)):
             sim.step()
             rows.append([sim.get_real(f"{e}::{v}") for e, v in SIGNALS])
-        assert sim.get_time() == pytest.approx(STOP_TIME)
+        assert sim.get_time() == pytest.approx(stop_time)
+        bound = (sim.get_real("pifc_v::B_e"), sim.get_real("pifc_theta::B_e"))
         sim.terminate()
-    assert_agrees(rows, jacobi)
+    return np.array(rows), bound
 
 
-def test_libcosim_runs_the_archive_as_written(ssp, step_size, jacobi):
-    engine("libcosimpy")
+def libcosim_run(ssp, stop_time, step_size):
+    """libcosim on ``ssp`` (its step size from the archive's OSP annotation): rows at t_k, k = 1..N."""
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
 
     log_output_level(CosimLogLevel.WARNING)
-    n_steps = round(STOP_TIME / step_size)
-    execution = CosimExecution.from_ssp_file(str(ssp))  # the step size from the archive's OSP annotation
+    n_steps = round(stop_time / step_size)
+    execution = CosimExecution.from_ssp_file(str(ssp))
     observer = CosimObserver.create_time_series(buffer_size=n_steps + 1)
     execution.add_observer(observer)
     index = {s.name.decode(): s.index for s in execution.slave_infos()}
     references = {e: {v.name.decode(): v.reference for v in execution.slave_variables(index[e])} for e, _ in SIGNALS}
     for e, v in SIGNALS:
         observer.start_time_series(index[e], references[e][v], CosimVariableType.REAL)
-    assert execution.simulate_until(round(STOP_TIME * 1e9))  # libcosim counts nanoseconds
+    assert execution.simulate_until(round(stop_time * 1e9))  # libcosim counts nanoseconds
     columns = []
     for e, v in SIGNALS:  # steps 1..N: libcosimpy trims its answer by the number of step-0 samples
         times, steps, samples = observer.time_series_real_samples(index[e], references[e][v], from_step=1,
@@ -107,7 +106,18 @@ def test_libcosim_runs_the_archive_as_written(ssp, step_size, jacobi):
         assert steps == list(range(1, n_steps + 1))
         assert np.allclose(np.array(times) * 1e-9, np.arange(1, n_steps + 1) * step_size, rtol=0, atol=1e-9)
         columns.append(samples)
-    assert_agrees(np.column_stack(columns), jacobi, first=1)
+    return np.column_stack(columns)
+
+
+def test_ecos_runs_the_archive_as_written(ssp, step_size, jacobi):
+    rows, bound = ecos_run(engine("ecospy"), ssp, STOP_TIME, step_size)
+    assert bound == (0.3, 0.45)  # both controllers' bindings applied
+    assert_agrees(rows, jacobi)
+
+
+def test_libcosim_runs_the_archive_as_written(ssp, step_size, jacobi):
+    engine("libcosimpy")
+    assert_agrees(libcosim_run(ssp, STOP_TIME, step_size), jacobi, first=1)
 
 
 def test_archives_with_a_set_per_element_still_read(tmp_path, ssp):
