@@ -14,6 +14,7 @@ twice).  How each engine picks parameter sets (their sources):
 """
 
 import importlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -133,3 +134,34 @@ def test_archives_with_a_set_per_element_still_read(tmp_path, ssp):
     assert {c.name: c.parameters() for c in read.components} == {
         c.name: c.parameters() for c in read_structure(ssp).components}
     assert read.component("pifc_theta").parameters()["B_e"].value == 0.45
+
+
+def test_the_ecos_command_line_runs_the_archive_with_no_python_in_its_process(ssp, step_size, jacobi, tmp_path):
+    """ecos's own executable: a C++ host whose process has no interpreter but the FMUs' loaders bring."""
+    import os
+    import shutil
+    import subprocess
+
+    ecospy = engine("ecospy")
+    shipped = Path(ecospy.__file__).parent / "binaries" / "ecos"
+    if not shipped.exists():
+        pytest.skip(f"this ecospy wheel ships no command-line tool ({shipped} is missing)")
+    executable = tmp_path / "ecos"
+    shutil.copyfile(shipped, executable)  # the wheel ships it without the execute bit
+    executable.chmod(0o755)
+    libraries = sorted({str(p.parent) for p in Path(ecospy.__file__).parent.rglob("libecos*.so*")})
+    env = {"PATH": "/usr/bin:/bin", "LD_LIBRARY_PATH": os.pathsep.join(libraries)}
+    stop_time = 120.0  # past the first switch of the disturbance; the executable is slow to log
+    done = subprocess.run([str(executable), "simulate", "--path", str(ssp), "--stepSize", repr(step_size),
+                           "--stopTime", repr(stop_time), "--parameterSet", PARAMETER_SET, "-l", "warn"],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    with open(tmp_path / "paper_case.csv") as f:
+        header = [h.strip().removesuffix("[REAL]") for h in f.readline().split(",")]
+        data = np.loadtxt(f, delimiter=",")
+    columns = [header.index(f"{e}::{v}") for e, v in SIGNALS]
+    # its CSV keeps 6 decimals: the comparison is to its rounding, 5e-7
+    expected = jacobi[: round(stop_time / step_size) + 1]
+    assert data.shape[0] == expected.shape[0]
+    difference = np.abs(data[:, columns] - expected).max(axis=0)
+    assert (difference <= 5.1e-7).all(), dict(zip((f"{e}.{v}" for e, v in SIGNALS), difference))
