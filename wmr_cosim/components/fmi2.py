@@ -117,13 +117,27 @@ class Fmi2Slave(_PythonFmuSlave):
         """The current parameter values as a dict name -> value."""
         return {s.name: getattr(self, s.name) for s in self.VARIABLES if s.causality == "parameter"}
 
-    def require_sampling_period(self, step_size, h):
-        """Refuse a communication step other than the sampling period ``h``."""
-        if abs(step_size - h) > COMMUNICATION_STEP_TOLERANCE * h:
-            raise StepRefused(
-                f"communication step {step_size:g} s differs from the sampling period h = {h:g} s: "
-                f"this component samples at h, use a communication step of {h:g} s"
-            )
+    def sampling_period(self, h):
+        """Note the sampling period ``h`` (s) of a sampled component, at initialization."""
+        self.h = h
+        self.one_sample_tolerance = COMMUNICATION_STEP_TOLERANCE * h
+
+    def samples_in_step(self, step_size, h):
+        """N for a communication step of N h (N a whole number >= 1); any other step is refused.
+
+        A sampled component given N h takes N samples with its inputs held over the
+        step (docs/cosimulation.md): it is a sampled controller behind a zero-order hold
+        at the communication step.
+        """
+        n = round(step_size / h) if step_size > 0.0 and math.isfinite(step_size) else 0
+        if n >= 1 and abs(step_size - n * h) <= COMMUNICATION_STEP_TOLERANCE * step_size:
+            return n
+        below = math.floor(step_size / h) if n else 0
+        nearest = f"{below * h:g} s or {(below + 1) * h:g} s" if below >= 1 else f"{h:g} s"
+        raise StepRefused(
+            f"communication step {step_size:g} s is not a whole multiple of the sampling period h = {h:g} s: "
+            f"this component samples at h and accepts N h (N = 1, 2, ...); the nearest allowed steps are {nearest}"
+        )
 
     # -- FMI calls ----------------------------------------------------------------------
 
@@ -278,3 +292,4 @@ class Fmi2Slave(_PythonFmuSlave):
             for i in initial:
                 ET.SubElement(node, "Unknown", {"index": str(i)})
         return root
+

@@ -10,8 +10,9 @@ MODEL_NAME = "wmr_pifc"
 DESCRIPTION = (
     "PI-fuzzy controller with integration of the control signal and reference filter (Fig. 4), "
     "tuned by the Extended Symmetrical Optimum method (12), (18), (19). Samples its inputs at the "
-    "start of each communication step, which must equal the sampling period h; the output u read "
-    "after doStep(t_k, h) is u_k, held over the step. Units of r, y, u are those of the loop "
+    "start of each communication step; the output u read after doStep(t_k, h) is u_k, held over "
+    "the step. A step of N h (N = 1, 2, ...) takes N samples with the inputs held; other steps are "
+    "refused. Units of r, y, u are those of the loop "
     "(C-1: m/s; C-2: rad)."
 )
 
@@ -24,7 +25,7 @@ VARIABLES = (
     parameter("beta", paper_case.BETA, "1", "ESO design parameter beta > 1 (Fig. 5 covers 1 < beta < 20)"),
     parameter("T_sigma", paper_case.T_SIGMA, "s", "time constant of the nominal plant H_p (2), > 0"),
     parameter("k_p", paper_case.K_P, "1", "gain of the nominal plant H_p (2), > 0"),
-    parameter("h", paper_case.H, "s", "sampling period, 0 < h < 2 T_c; the communication step must equal it"),
+    parameter("h", paper_case.H, "s", "sampling period, 0 < h < 2 T_c; the communication step must be a whole multiple of it"),
     parameter("B_e", paper_case.B_E1, "1", "scale factor of the error e, > 0 (C-1: 0.3, C-2: 0.45)"),
     parameter("m", paper_case.M, "1", "output singleton PS/NS at +-m B_du; 0 < m < n < p < 2"),
     parameter("n", paper_case.N, "1", "output singleton PM/NM at +-n B_du"),

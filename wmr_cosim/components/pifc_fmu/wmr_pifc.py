@@ -16,12 +16,15 @@ class WmrPifc(Fmi2Slave):
     def initialize(self):
         params = interface.core_parameters(self.parameter_values())
         self.controller = PIFuzzyController(params)
-        self.h = params.h
+        self.sampling_period(params.h)
         self.u = self.r_f = self.e = 0.0  # at rest: u_{-1} = 0, e_{-1} = 0
 
     def step(self, current_time, step_size):
-        self.require_sampling_period(step_size, self.h)
         c = self.controller
+        # A step of N h is N samples with the inputs held; samples_in_step refuses other steps.
+        if not abs(step_size - self.h) <= self.one_sample_tolerance:
+            for _ in range(self.samples_in_step(step_size, self.h) - 1):
+                c.step(self.r, self.y)
         self.u = c.step(self.r, self.y)
         self.r_f = c.r_f
         self.e = c.e

@@ -14,7 +14,8 @@ DESCRIPTION = (
     "Planner of Fig. 3: the reference trajectory follows the unit direction of an artificial "
     "potential field (8)-(10) at the reference speed; the outer loop CB-xp, CB-yp (3), (4) and the "
     "blocks (5), (6) give the references v_r and theta_r of the inner loops. Samples its inputs at "
-    "the start of each communication step, which must equal h. Stops with an error when the "
+    "the start of each communication step; a step of N h takes N samples with the inputs held, "
+    "other steps are refused. Stops with an error when the "
     "tracking error exceeds max_tracking_error (the outer loop diverged)."
 )
 
@@ -49,7 +50,7 @@ VARIABLES = (
     parameter("speed", paper_case.SPEED, "m/s", "reference speed V along the field (10), > 0"),
     parameter("eps_x", paper_case.EPS, "m", "largest accepted |e_x| before the correction branch of (3), > 0"),
     parameter("eps_y", paper_case.EPS, "m", "largest accepted |e_y| before the correction branch of (4), > 0"),
-    parameter("h", paper_case.H, "s", "sampling period, > 0; the communication step must equal it"),
+    parameter("h", paper_case.H, "s", "sampling period, > 0; the communication step must be a whole multiple of it"),
     parameter("max_tracking_error", paper_case.MAX_TRACKING_ERROR, "m",
               "the run stops with an error when sqrt(e_x^2 + e_y^2) exceeds this, > 0"),
     integer_parameter("increment", INCREMENT_BACKWARD, 0, 1,

@@ -19,11 +19,17 @@ class WmrPlanner(Fmi2Slave):
         self.loop = OuterLoop(params)
         self.loop.precompute()  # off-line, as in the paper; the stepping loop only reads it
         self.loop.initialize(self.x, self.y, self.theta)
-        self.h = params.h
+        self.sampling_period(params.h)
         self._publish()
 
     def step(self, current_time, step_size):
-        self.require_sampling_period(step_size, self.h)
+        # A step of N h is N samples with the inputs held; samples_in_step refuses other steps.
+        if not abs(step_size - self.h) <= self.one_sample_tolerance:
+            h = self.h
+            n = self.samples_in_step(step_size, h)
+            for i in range(n - 1):
+                self.loop.step(current_time + i * h, self.x, self.y, self.theta)
+            current_time += (n - 1) * h
         self.x_r, self.y_r, self.v_r, self.theta_r, self.e_x, self.e_y = self.loop.step(
             current_time, self.x, self.y, self.theta
         )

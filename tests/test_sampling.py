@@ -1,0 +1,146 @@
+"""Sampled components given a communication step of N h (docs/cosimulation.md, SPEC section 7).
+
+A step of N h takes N samples with the inputs held over the whole step; the outputs after it
+are those of the last sample.  The reference each time is the same FMU stepped N times with h
+and the inputs held, by the host.  Any other step is refused and changes nothing.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.fmi1 import FMICallException
+
+from wmr_cosim.components.build import fmu_path
+from wmr_cosim.components.fmi2 import StepRefused
+from wmr_cosim.components.pifc_fmu.wmr_pifc import WmrPifc
+from wmr_cosim.core.pifc import PIFCParameters, PIFuzzyController
+
+from conftest import get, set_
+
+H = 0.1
+PIFC_OUT = ("u", "r_f", "e")
+PLANNER_OUT = ("x_r", "y_r", "v_r", "theta_r", "e_x", "e_y")
+
+# Held inputs per long step, and N: inputs that make the fuzzy block and the filter work.
+PIFC_BLOCKS = [(10, 0.02, 0.0), (10, 0.02, 0.004), (3, 0.05, 0.01), (1, 0.05, 0.02), (16, -0.01, 0.03),
+               (10, 0.0, -0.02)]
+# A robot lagging behind the start, then moving: both branches of (3), (4) are taken.
+PLANNER_BLOCKS = [(10, 10.0, 1.0, 0.4), (10, 9.95, 1.01, 0.5), (5, 9.7, 1.1, 0.6), (1, 9.9, 1.05, 0.6),
+                  (16, 9.85, 1.08, 0.7), (10, 9.8, 1.1, 0.8)]
+
+
+def test_pifc_step_of_n_h_equals_n_steps_of_h_with_inputs_held(fmu_dir, host):
+    fmu = fmu_path(fmu_dir, "pifc")
+    long, short = (host.instantiate(fmu, name, real={"B_e": 0.45}, integer={"ref_filter": 2})
+                   for name in ("long", "short"))
+    t = 0.0
+    for n, r, y in PIFC_BLOCKS:
+        for s in (long, short):
+            set_(s, r=r, y=y)
+        long.doStep(t, n * H)
+        for k in range(n):
+            short.doStep(t + k * H, H)
+        t += n * H
+        assert get(long, *PIFC_OUT) == get(short, *PIFC_OUT), (n, r, y)  # bit-identical
+    assert get(long, "u")[0] != 0.0
+
+
+def test_planner_step_of_n_h_equals_n_steps_of_h_with_inputs_held(fmu_dir, host):
+    fmu = fmu_path(fmu_dir, "planner")
+    long, short = host.instantiate(fmu, "long"), host.instantiate(fmu, "short")
+    t = 0.0
+    corrections = 0
+    for n, x, y, theta in PLANNER_BLOCKS:
+        for s in (long, short):
+            set_(s, x=x, y=y, theta=theta)
+        long.doStep(t, n * H)
+        for k in range(n):
+            short.doStep(t + k * H, H)
+        t += n * H
+        assert get(long, *PLANNER_OUT) == get(short, *PLANNER_OUT), (n, x, y)
+        e_x, e_y = get(long, "e_x", "e_y")
+        corrections += max(abs(e_x), abs(e_y)) > 0.2  # eps: the correction branch e/h
+    assert 0 < corrections < len(PLANNER_BLOCKS)
+
+
+def test_a_step_of_3_h_summed_by_the_host_is_three_samples(fmu_dir, host):
+    """0.1 + 0.1 + 0.1 = 0.30000000000000004: within the relative tolerance of 3 h."""
+    fmu = fmu_path(fmu_dir, "pifc")
+    long, short = host.instantiate(fmu, "long"), host.instantiate(fmu, "short")
+    for s in (long, short):
+        set_(s, r=0.02, y=0.0)
+    long.doStep(0.0, 0.1 + 0.1 + 0.1)
+    for k in range(3):
+        short.doStep(k * H, H)
+    assert get(long, *PIFC_OUT) == get(short, *PIFC_OUT)
+
+
+@pytest.mark.parametrize("name", ["pifc", "planner"])
+def test_a_step_that_is_no_whole_multiple_is_refused_and_changes_nothing(fmu_dir, host, name):
+    fmu = fmu_path(fmu_dir, name)
+    refused, twin = host.instantiate(fmu, "refused"), host.instantiate(fmu, "twin")
+    inputs = {"r": 0.02, "y": 0.001} if name == "pifc" else {"x": 9.99, "y": 1.0, "theta": 0.5}
+    outputs = PIFC_OUT if name == "pifc" else PLANNER_OUT
+    for s in (refused, twin):
+        set_(s, **inputs)
+        s.doStep(0.0, H)
+    with pytest.raises(FMICallException) as e:
+        refused.doStep(H, 0.25)
+    # pythonfmu returns fmi2Discard for a refused step; the FMU's loader makes it fmi2Error.
+    assert e.value.status in (2, 3)
+    assert ("communication step 0.25 s is not a whole multiple of the sampling period h = 0.1 s: this component "
+            "samples at h and accepts N h (N = 1, 2, ...); the nearest allowed steps are 0.2 s or 0.3 s") in host.text()
+    assert get(refused, *outputs) == get(twin, *outputs)
+    # the instance is still usable: a whole run on it, equal to the twin that was never refused
+    for k in range(1, 300):
+        for s in (refused, twin):
+            set_(s, **inputs)
+            s.doStep(k * H, H if k % 7 else 2 * H)
+        assert get(refused, *outputs) == get(twin, *outputs)
+    refused.terminate()
+
+
+def initialized_pifc():
+    s = WmrPifc(instance_name="C-1")
+    s.setup_experiment(0.0)
+    s.enter_initialization_mode()
+    s.exit_initialization_mode()
+    return s
+
+
+@pytest.mark.parametrize("step, nearest", [
+    (0.05, "the nearest allowed steps are 0.1 s"),
+    (0.15, "the nearest allowed steps are 0.1 s or 0.2 s"),
+    (0.1 * (1 + 1e-7), "the nearest allowed steps are 0.1 s or 0.2 s"),
+    (1.05, "the nearest allowed steps are 1 s or 1.1 s"),
+    (0.0, "the nearest allowed steps are 0.1 s"),
+    (-0.1, "the nearest allowed steps are 0.1 s"),
+    (math.inf, "the nearest allowed steps are 0.1 s"),
+    (math.nan, "the nearest allowed steps are 0.1 s"),
+])
+def test_refusal_names_the_step_h_and_the_nearest_allowed_steps(step, nearest):
+    s = initialized_pifc()
+    with pytest.raises(StepRefused, match=f"communication step {step:g} s is not a whole multiple of the sampling "
+                                          r"period h = 0.1 s.*" + nearest + "$"):
+        s.samples_in_step(step, 0.1)
+    assert s.do_step(0.0, step) is False
+    assert s.u == 0.0  # nothing sampled
+
+
+@pytest.mark.parametrize("step, n", [(0.1, 1), (0.2, 2), (0.1 * 3, 3), (1.6, 16), (0.1 * (1 + 1e-10), 1),
+                                     (1200.0, 12000)])
+def test_whole_multiples_within_the_tolerance_give_their_number_of_samples(step, n):
+    assert initialized_pifc().samples_in_step(step, 0.1) == n
+
+
+def test_fmpy_defaults_give_a_real_run_of_the_pifc(fmu_dir, host):
+    """fmpy picks an output interval of 1.6 s (16 h) for the default 1200 s; it used to be refused at t = 0."""
+    fmu = fmu_path(fmu_dir, "pifc")
+    res = simulate_fmu(str(fmu), fmu_instance=host.instance(fmu, "pifc"), fmi_type="CoSimulation",
+                       start_values={"r": 0.02})
+    assert res["time"][-1] == 1200.0 and len(res) == 751
+    c = PIFuzzyController(PIFCParameters())  # the core, sampled 16 times per row
+    expected = [0.0] + [[c.step(0.02, 0.0) for _ in range(16)][-1] for _ in range(750)]
+    np.testing.assert_array_equal(res["u"], expected)
