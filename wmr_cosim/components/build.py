@@ -57,7 +57,8 @@ class Component:
 
     @property
     def options(self):
-        return {"canHandleVariableCommunicationStepSize": self.variable_step}
+        return {"canHandleVariableCommunicationStepSize": self.variable_step,
+                "canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
 
 
 # Sampled components accept only their sampling period as communication step.

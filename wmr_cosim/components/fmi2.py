@@ -15,6 +15,8 @@ and ``step(t, dt)``.  The base class here:
   after initialization, and non-finite inputs at ``doStep``;
 * reports every failure through the FMI logger first: pythonfmu turns an exception
   into the bare status ``fmi2Fatal``, so the reason would otherwise be lost.
+* gives the FMU state (``fmi2Get/Set/Serialize/DeSerializeFMUstate``): every variable,
+  whether initialized, and the core objects' memory, serialized as checked JSON.
 
 The class keeps pythonfmu's name ``Fmi2Slave`` on purpose: pythonfmu's loader finds a
 slave class by the literal text ``class <Name>(Fmi2Slave):`` in the slave module.
@@ -23,6 +25,8 @@ All state lives on the instance: one process may hold several instances of one F
 and pythonfmu reloads the slave module at every instantiation.
 """
 
+import hashlib
+import json
 import math
 import operator
 import xml.etree.ElementTree as ET
@@ -293,3 +297,221 @@ class Fmi2Slave(_PythonFmuSlave):
                 ET.SubElement(node, "Unknown", {"index": str(i)})
         return root
 
+    # -- FMU state: fmi2Get/Set/Free/Serialize/DeSerializeFMUstate -----------------------
+    #
+    # pythonfmu 0.7 calls the four methods below.  A Python exception in any of them is
+    # fmi2Fatal, and pythonfmu then releases the instance's Python objects; so none of them
+    # raises for a bad state or bad bytes.  A state that cannot be set is refused with a log line, ``state_refused`` is
+    # set for the call, and the instance stays exactly as it was.  A state holds every
+    # variable value, whether the instance is initialized, the start time and the core
+    # objects' memory (:meth:`core_state`); the core objects themselves are rebuilt from the
+    # state's parameters when the instance does not already hold them.
+
+    state_refused = False  # the last fmi2SetFMUstate was refused (it logged why)
+
+    def core_state(self):
+        """What the core objects' next step depends on beyond the parameters, as immutable plain data."""
+        return None
+
+    def restore_core_state(self, state):
+        """Put back what :meth:`core_state` returned, into core objects built from the same parameters."""
+
+    def _get_fmu_state(self):
+        layout = _state_layout(type(self))
+        try:
+            core = self.core_state() if self.initialized else None
+            return FmuState(self.MODEL_NAME, layout.names, layout.values(self), self.initialized, self.start_time,
+                            core)
+        except Exception as e:  # a bug: report it when the state is used, never lose the instance here
+            self._report(f"fmi2GetFMUstate: the state could not be taken: {e}")
+            return FmuState.refusal(f"it could not be taken: {e}")
+
+    def _set_fmu_state(self, state):
+        self.state_refused = False
+        problem = self._state_problem(state)
+        if problem is None:
+            backup = self._get_fmu_state()
+            try:
+                self._restore_state(state)
+            except Exception as e:
+                self._restore_state(backup)
+                problem = f"it does not fit: {e}"
+        if problem is None:
+            return True
+        self.state_refused = True
+        self._report(f"fmi2SetFMUstate: state refused, the instance is unchanged: {problem}")
+        return False
+
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        try:
+            data = state.to_bytes() if type(state).__name__ == "FmuState" else None
+        except Exception:
+            data = None
+        if not isinstance(data, bytes):
+            data = FmuState.refusal(f"a {type(state).__name__} is not the state of a wmr-cosim FMU").to_bytes()
+        return data
+
+    @staticmethod
+    def _fmu_state_from_bytes(data):
+        # No instance to log to here: bytes that hold no state give a state that says why,
+        # and fmi2SetFMUstate refuses it with that reason.
+        return FmuState.from_bytes(data)
+
+    def _state_problem(self, state):
+        """Why ``state`` cannot be set on this instance, or None."""
+        model = getattr(state, "model", None)
+        if not isinstance(state, FmuState):
+            if isinstance(model, str):  # the state of another FMU of this project
+                return f"it is a state of {model}, not of {self.MODEL_NAME}"
+            return f"a {type(state).__name__} is not a state of {self.MODEL_NAME}"
+        if state.problem is not None:
+            return state.problem
+        if model != self.MODEL_NAME:
+            return f"it is a state of {model}, not of {self.MODEL_NAME}"
+        layout = _state_layout(type(self))
+        if state.names != layout.names:
+            return f"it was saved by another version of {self.MODEL_NAME}: the variables differ"
+        for name, value in zip(state.names, state.values):
+            if name in layout.integers:
+                fits = type(value) is int and _INT_MIN <= value <= _INT_MAX  # fmi2Integer is 32 bits
+            else:
+                fits = type(value) is float or (type(value) is int and abs(value) <= _EXACT_INT)
+            if not fits:
+                kind = "Integer" if name in layout.integers else "Real"
+                return f"{name} = {value!r} is not a value of the {kind} variable {name}"
+        return None
+
+    def _restore_state(self, state):
+        layout = _state_layout(type(self))
+        n = layout.n_parameters
+        values = state.values
+        if state.initialized:
+            held, saved = layout.values(self)[:n], values[:n]
+            # The core objects are kept when they were built from exactly these parameters
+            # (the same objects when the state came from this instance; else equal, and
+            # equal in repr, which tells -0.0 from 0.0).
+            rebuild = not (self.initialized and held == saved
+                           and (all(map(operator.is_, held, saved)) or repr(held) == repr(saved)))
+        attributes = self.__dict__
+        attributes.update(zip(layout.names, values))
+        self.start_time = state.start_time
+        if state.initialized:
+            if rebuild:
+                self.initialize()
+                attributes.update(zip(layout.names, values))  # over the initial outputs initialize() shows
+            self.restore_core_state(state.core)
+        if state.initialized != self.initialized:
+            self._get_real.clear()
+            self._set_real.clear()  # parameters writable again, or no longer
+        self.initialized = state.initialized
+
+
+class _StateLayout:
+    """The variables a state holds, parameters first, and how to read them from an instance."""
+
+    def __init__(self, variables):
+        names = [s.name for s in variables if s.causality == "parameter"]
+        self.n_parameters = len(names)
+        names += [s.name for s in variables if s.causality not in ("parameter", "calculatedParameter")]
+        self.names = tuple(names)
+        self.integers = frozenset(s.name for s in variables if s.type == "Integer")
+        fetch = operator.attrgetter(*names)
+        self.values = fetch if len(names) > 1 else (lambda slave: (fetch(slave),))
+
+
+def _state_layout(cls):
+    layout = cls.__dict__.get("_STATE_LAYOUT")
+    if layout is None:
+        layout = _StateLayout(cls.VARIABLES)
+        cls._STATE_LAYOUT = layout  # per class: pythonfmu makes a new class per instance
+    return layout
+
+
+STATE_HEADER = b"wmr-cosim FMU state 1\n"  # then the SHA-256 of the payload in hex, a newline, JSON
+_STATE_KEYS = {"model", "variables", "values", "initialized", "start_time", "core"}
+_MAX_DEPTH = 8
+_INT_MIN, _INT_MAX = -(2**31), 2**31 - 1
+_EXACT_INT = 2**53  # an int a Real variable may hold: a float holds it exactly
+
+
+class FmuState:
+    """One instance's state (fmi2FMUstate), or, with ``problem`` set, why there is none.
+
+    Immutable once made, and holding only immutable plain data, so that it stays
+    independent of the instance's later steps and can be set any number of times.
+    Serialized as JSON (which writes floats with ``repr``: they round-trip exactly)
+    behind a header and a checksum; reading bytes builds nothing but numbers, strings,
+    tuples and None.
+    """
+
+    __slots__ = ("model", "names", "values", "initialized", "start_time", "core", "problem", "_bytes")
+
+    def __init__(self, model, names, values, initialized, start_time, core, problem=None):
+        self.model = model
+        self.names = names
+        self.values = values
+        self.initialized = initialized
+        self.start_time = start_time
+        self.core = core
+        self.problem = problem
+        self._bytes = None
+
+    @classmethod
+    def refusal(cls, problem):
+        return cls(None, (), (), False, 0.0, None, problem)
+
+    def to_bytes(self):
+        if self._bytes is None:  # pythonfmu asks twice: for the size, then for the bytes
+            if self.problem is not None:
+                content = {"problem": self.problem}
+            else:
+                content = {"model": self.model, "variables": self.names, "values": self.values,
+                           "initialized": self.initialized, "start_time": self.start_time, "core": self.core}
+            payload = json.dumps(content, separators=(",", ":")).encode()
+            self._bytes = STATE_HEADER + hashlib.sha256(payload).hexdigest().encode() + b"\n" + payload
+        return self._bytes
+
+    @classmethod
+    def from_bytes(cls, data):
+        """The state in ``data``; never raises (a refusal says what is wrong)."""
+        try:
+            return cls._parse(bytes(data))
+        except Exception as e:
+            return cls.refusal(f"the serialized state is not readable ({len(data)} bytes): {e}")
+
+    @classmethod
+    def _parse(cls, data):
+        start = len(STATE_HEADER)
+        if not data.startswith(STATE_HEADER):
+            raise ValueError("it is not a wmr-cosim FMU state (no header)")
+        digest, payload = data[start:start + 64], data[start + 65:]
+        if data[start + 64:start + 65] != b"\n" or hashlib.sha256(payload).hexdigest().encode() != digest:
+            raise ValueError("the checksum does not match: the bytes were changed or cut")
+        content = json.loads(payload)
+        if not isinstance(content, dict):
+            raise ValueError("no state in it")
+        if set(content) == {"problem"}:
+            return cls.refusal(str(content["problem"]))
+        if set(content) != _STATE_KEYS:
+            raise ValueError(f"its fields are {sorted(content)}, not {sorted(_STATE_KEYS)}")
+        model, names, values = content["model"], content["variables"], content["values"]
+        initialized, start_time = content["initialized"], content["start_time"]
+        if not (isinstance(model, str) and isinstance(names, list) and all(isinstance(n, str) for n in names)
+                and isinstance(values, list) and len(values) == len(names) and all(map(_is_number, values))
+                and type(initialized) is bool and _is_number(start_time)):
+            raise ValueError("its fields do not have the types of a state")
+        return cls(model, tuple(names), tuple(values), initialized, float(start_time), _plain(content["core"]))
+
+
+def _is_number(value):
+    return type(value) in (int, float)
+
+
+def _plain(value, depth=0):
+    """JSON data as immutable plain data: numbers, None, tuples; anything else is refused."""
+    if value is None or _is_number(value):
+        return value
+    if isinstance(value, list) and depth < _MAX_DEPTH:
+        return tuple(_plain(v, depth + 1) for v in value)
+    raise ValueError("its core state holds something other than numbers")

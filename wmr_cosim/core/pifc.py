@@ -96,3 +96,14 @@ class PIFuzzyController:
         self.e = e
         self.u += du
         return self.u
+
+    def get_state(self):
+        """Everything the next sample depends on, as plain data: r~, e_{k-1}, u_{k-1} and the filter memory."""
+        return (self.r_f, self.e, self.u, self.reference_filter.get_state())
+
+    def set_state(self, state):
+        """Restore what :meth:`get_state` returned."""
+        r_f, e, u, filter_state = state
+        r_f, e, u = float(r_f), float(e), float(u)
+        self.reference_filter.set_state(filter_state)
+        self.r_f, self.e, self.u = r_f, e, u

@@ -213,3 +213,20 @@ class OuterLoop:
         self.e_x = e_x
         self.e_y = e_y
         return x_r, y_r, v_r, self.theta_r, e_x, e_y
+
+    def get_state(self):
+        """What the next sample depends on beyond the parameters, as plain data.
+
+        The reference samples are not part of it: they are a function of the parameters
+        and of k alone, and the loop recomputes them (:meth:`precompute`, on-line beyond).
+        """
+        return (self._k, self.x_r, self.y_r, self.v_r, self.theta_r, self.e_x, self.e_y)
+
+    def set_state(self, state):
+        """Restore what :meth:`get_state` returned."""
+        k, x_r, y_r, v_r, theta_r, e_x, e_y = state
+        if not (isinstance(k, int) and k >= 0):
+            raise ValueError(f"sample index k = {k!r} is not allowed: it must be a whole number >= 0")
+        floats = tuple(float(v) for v in (x_r, y_r, v_r, theta_r, e_x, e_y))
+        self._k = k
+        self.x_r, self.y_r, self.v_r, self.theta_r, self.e_x, self.e_y = floats

@@ -146,3 +146,15 @@ class WheeledMobileRobot:
         theta, omega = lag_integrator_response(theta0, w0, U2, T2, dt)
         self.state = PlantState(x + sx * length, y + sy * length, theta, v, a_v, omega)
         return self.state
+
+    def get_state(self):
+        """The state (1) as a plain tuple (x, y, theta, v, a_v, omega)."""
+        return tuple(self.state)
+
+    def set_state(self, state):
+        """Restore what :meth:`get_state` returned."""
+        values = tuple(float(v) for v in state)
+        if len(values) != len(PlantState._fields):
+            raise ValueError(f"the plant state has {len(PlantState._fields)} values "
+                             f"({', '.join(PlantState._fields)}), the state gives {len(values)}")
+        self.state = PlantState(*values)

@@ -128,6 +128,20 @@ class DiscreteReferenceFilter:
             i += 1
         return out
 
+    def get_state(self):
+        """The filter memory as plain data: a tuple of lag states, or None before the first sample."""
+        return None if self.states is None else tuple(self.states)
+
+    def set_state(self, state):
+        """Restore what :meth:`get_state` returned (copied: later samples do not change ``state``)."""
+        if state is None:
+            self.states = None
+            return
+        states = [float(x) for x in state]
+        if len(states) != len(self.gains):
+            raise ValueError(f"the filter has {len(self.gains)} lag states, the state gives {len(states)}")
+        self.states = states
+
 
 def discrete_reference_filter(kind, beta, T_sigma, h):
     """The sampled filter of ``kind`` (0 none, 1 eq. 15, 2 eq. 16) as a :class:`DiscreteReferenceFilter`."""

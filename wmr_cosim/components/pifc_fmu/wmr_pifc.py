@@ -28,3 +28,9 @@ class WmrPifc(Fmi2Slave):
         self.u = c.step(self.r, self.y)
         self.r_f = c.r_f
         self.e = c.e
+
+    def core_state(self):
+        return self.controller.get_state()
+
+    def restore_core_state(self, state):
+        self.controller.set_state(state)

@@ -34,6 +34,12 @@ class WmrPlanner(Fmi2Slave):
             current_time, self.x, self.y, self.theta
         )
 
+    def core_state(self):
+        return self.loop.get_state()
+
+    def restore_core_state(self, state):
+        self.loop.set_state(state)
+
     def _publish(self):
         loop = self.loop
         self.x_r, self.y_r, self.v_r, self.theta_r, self.e_x, self.e_y = (

@@ -26,3 +26,9 @@ class WmrPlant(Fmi2Slave):
         self.x, self.y, self.theta, self.v, self.a_v, self.omega = self.robot.advance(
             self.u1, self.u2, self.d1, self.d2, step_size
         )
+
+    def core_state(self):
+        return self.robot.get_state()
+
+    def restore_core_state(self, state):
+        self.robot.set_state(state)
