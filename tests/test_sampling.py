@@ -94,10 +94,13 @@ def test_a_step_that_is_no_whole_multiple_is_refused_and_changes_nothing(fmu_dir
             "samples at h and accepts N h (N = 1, 2, ...); the nearest allowed steps are 0.2 s or 0.3 s") in host.text()
     assert get(refused, *outputs) == get(twin, *outputs)
     # the instance is still usable: a whole run on it, equal to the twin that was never refused
+    t = H
     for k in range(1, 300):
+        step = H if k % 7 else 2 * H
         for s in (refused, twin):
             set_(s, **inputs)
-            s.doStep(k * H, H if k % 7 else 2 * H)
+            s.doStep(t, step)
+        t += step
         assert get(refused, *outputs) == get(twin, *outputs)
     refused.terminate()
 
