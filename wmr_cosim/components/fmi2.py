@@ -301,8 +301,9 @@ class Fmi2Slave(_PythonFmuSlave):
     #
     # pythonfmu 0.7 calls the four methods below.  A Python exception in any of them is
     # fmi2Fatal, and pythonfmu then releases the instance's Python objects; so none of them
-    # raises for a bad state or bad bytes.  A state that cannot be set is refused with a log line, ``state_refused`` is
-    # set for the call, and the instance stays exactly as it was.  A state holds every
+    # raises for a bad state or bad bytes.  A state that cannot be set is refused with a
+    # log line, ``state_refused`` is set for the call, and the instance stays exactly as
+    # it was.  A state holds every
     # variable value, whether the instance is initialized, the start time and the core
     # objects' memory (:meth:`core_state`); the core objects themselves are rebuilt from the
     # state's parameters when the instance does not already hold them.
