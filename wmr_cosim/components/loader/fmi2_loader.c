@@ -474,7 +474,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     if (s > fmi2Warning) return s;
     int code = slave_status(w);
     if (code & REFUSED) return w->phase == LOST ? fmi2Fatal : fmi2Error;
-    if (code & INITIALIZED) w->phase = STEPPING;
+    w->phase = (code & INITIALIZED) ? STEPPING : INITIALIZATION;  /* where the state was taken */
     return s;
 }
 
