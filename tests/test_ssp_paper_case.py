@@ -162,7 +162,8 @@ def test_missing_fmu_is_a_user_error(out, tmp_path):
 def test_build_command_writes_the_ssp_then_keeps_it(tmp_path, capsys):
     assert main(["build", "--out", str(tmp_path)]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert len(lines) == 5 and lines[-1] == f"wrote {tmp_path / 'paper_case.ssp'}"
+    assert sum(line.endswith((".fmu", ".ssp")) for line in lines) == 5
+    assert lines[-1] == f"wrote {tmp_path / 'paper_case.ssp'}"
     assert read_structure(tmp_path / "paper_case.ssp") == paper_case_structure()
     assert main(["build", "--out", str(tmp_path)]) == 0
     assert capsys.readouterr().out.splitlines()[-1] == f"up to date {tmp_path / 'paper_case.ssp'}"
