@@ -1,4 +1,5 @@
-"""Shared fixtures: the FMUs built once per test session, and a small fmpy host with a message log."""
+"""Shared fixtures: the FMUs and the paper case built and run once per test session, and a small fmpy host
+with a message log."""
 
 
 import pytest
@@ -8,7 +9,9 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 from wmr_cosim.components.build import build_all
+from wmr_cosim.orchestrator.simulate import simulate_ssp
 from wmr_cosim.orchestrator.slave import extracted_fmu
+from wmr_cosim.ssp.paper_case import write_paper_case
 
 
 @pytest.fixture(scope="session")
@@ -16,6 +19,20 @@ def fmu_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("fmus")
     build_all(out)
     return out
+
+
+@pytest.fixture(scope="session")
+def paper_ssp(fmu_dir):
+    return write_paper_case(fmu_dir).path
+
+
+@pytest.fixture(scope="session")
+def runs(paper_ssp):
+    """The paper case run four ways, once per session."""
+    return {
+        (alg, ip): simulate_ssp(paper_ssp, algorithm=alg, in_process=ip)
+        for alg in ("gauss-seidel", "jacobi") for ip in (False, True)
+    }
 
 
 class FMU2TrackedSlave(FMU2Slave):  # fmpy picks the FMI version by the class name prefix

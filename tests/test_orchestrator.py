@@ -14,22 +14,7 @@ from wmr_cosim.orchestrator.master import Execution
 from wmr_cosim.orchestrator.results import read_results_csv, write_failure, write_results
 from wmr_cosim.orchestrator.simulate import simulate_ssp
 from wmr_cosim.orchestrator.system import derive_order, load_system
-from wmr_cosim.ssp.paper_case import write_paper_case
 from wmr_cosim.ssp.ssd import open_ssp
-
-
-@pytest.fixture(scope="session")
-def paper_ssp(fmu_dir):
-    return write_paper_case(fmu_dir).path
-
-
-@pytest.fixture(scope="session")
-def runs(paper_ssp):
-    """The paper case run four ways, once per session."""
-    return {
-        (alg, ip): simulate_ssp(paper_ssp, algorithm=alg, in_process=ip)
-        for alg in ("gauss-seidel", "jacobi") for ip in (False, True)
-    }
 
 
 def max_difference(a, b):
