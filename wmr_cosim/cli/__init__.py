@@ -19,7 +19,7 @@ EXIT_USER = 2
 EXIT_SIMULATION = 3
 
 # Subcommand modules, each with ``add_commands(subparsers)``.
-_COMMAND_MODULES = ("build", "run", "design")
+_COMMAND_MODULES = ("build", "run", "design", "validate")
 
 
 class ArgumentParser(argparse.ArgumentParser):

@@ -1,0 +1,256 @@
+"""``wmr-cosim validate``: what build makes passes, and each kind of broken copy is named with its file."""
+
+import json
+import subprocess
+import sys
+import zipfile
+
+import pytest
+
+from wmr_cosim.cli import main
+from wmr_cosim.components.build import COMPONENTS, FINGERPRINT_MEMBER, fmu_path
+from wmr_cosim.validation import LOADER_CONFIG, LOADER_KEYS, loader_problems, validate_fmu
+
+
+def rewrite(source, target, drop=(), replace=None, add=None):
+    """A copy of the zip ``source`` at ``target`` without ``drop``, with members replaced or added
+    (``replace``: member -> function of its text, ``add``: member -> bytes)."""
+    replace, add = replace or {}, add or {}
+    with zipfile.ZipFile(source) as z, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as out:
+        for name in z.namelist():
+            if name in drop or any(name.startswith(d) for d in drop if d.endswith("/")):
+                continue
+            data = z.read(name)
+            if name in replace:
+                data = replace[name](data.decode()).encode()
+            out.writestr(name, data)
+        for name, data in add.items():
+            out.writestr(name, data)
+    return target
+
+
+def run(capsys, *paths):
+    status = main(["validate", *map(str, paths)])
+    captured = capsys.readouterr()
+    return status, captured.out.splitlines(), captured.err.splitlines()
+
+
+def with_loader(source, target, config=None, library=True):
+    """A copy of a built FMU with the interpreter loader's members (the loader itself is the FMU's .so)."""
+    with zipfile.ZipFile(source) as z:
+        identifier = next(n for n in z.namelist() if n.startswith("binaries/linux64/"))[len("binaries/linux64/"):-3]
+    add = {}
+    if library:
+        add[f"binaries/linux64/{identifier}_pythonfmu.so"] = b"\x7fELF not really"
+    if config is not None:
+        add[LOADER_CONFIG] = json.dumps(config).encode()
+    return rewrite(source, target, add=add)
+
+
+LOADER = {"libpython": "/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0", "python": "/usr/bin/python3.11"}
+
+
+# -- what build makes ------------------------------------------------------------------------------
+
+
+def test_every_artefact_build_makes_passes(fmu_dir, paper_ssp, capsys):
+    status, out, err = run(capsys, fmu_dir)
+    assert [line for line in out if ": OK (" not in line] == [] and (status, err) == (0, [])
+    names = sorted(f"{COMPONENTS[n].module}.fmu" for n in COMPONENTS) + ["paper_case.ssp"]
+    assert sorted(line.split(": OK")[0].rsplit("/", 1)[-1] for line in out) == names
+
+
+def test_validation_never_loads_the_binary(fmu_dir, tmp_path):
+    """A binary that no loader could open changes nothing: validate reads the model description only."""
+    fmu = fmu_path(fmu_dir, "plant")
+    binary = "binaries/linux64/wmr_plant.so"
+    broken = rewrite(fmu, tmp_path / fmu.name, drop=(binary,), add={binary: b"not a library"})
+    assert validate_fmu(broken).problems == validate_fmu(fmu).problems
+
+
+# -- broken FMUs -----------------------------------------------------------------------------------
+
+
+def test_an_fmu_without_binaries(fmu_dir, tmp_path, capsys):
+    broken = rewrite(fmu_path(fmu_dir, "pifc"), tmp_path / "wmr_pifc.fmu", drop=("binaries/",))
+    status, out, _ = run(capsys, broken)
+    assert status == 1
+    assert f"{broken}: no binary for linux64 (binaries/linux64/wmr_pifc.so)" in out
+
+
+def test_an_fmu_with_a_bad_model_description(fmu_dir, tmp_path, capsys):
+    broken = rewrite(fmu_path(fmu_dir, "plant"), tmp_path / "wmr_plant.fmu",
+                     replace={"modelDescription.xml": lambda text: text.replace("</ModelVariables>", "", 1)})
+    status, out, _ = run(capsys, broken)
+    assert status == 1 and out and all(line.startswith(f"{broken}: modelDescription.xml: ") for line in out)
+
+
+def test_an_fmu_with_an_undefined_or_wrong_unit(fmu_dir, tmp_path, capsys):
+    def change(text):
+        return text.replace('unit="m/s2"', 'unit="furlong"', 1).replace('<BaseUnit rad="1"', '<BaseUnit m="1"', 1)
+
+    broken = rewrite(fmu_path(fmu_dir, "plant"), tmp_path / "wmr_plant.fmu", replace={"modelDescription.xml": change})
+    status, out, _ = run(capsys, broken)
+    assert status == 1
+    assert any("furlong" in line and "not defined" in line for line in out)
+    assert f"{broken}: unit 'rad': BaseUnit {{'m': 1}} does not match its name ({{'rad': 1}})" in out
+
+
+def test_a_file_that_is_no_zip(tmp_path, capsys):
+    fake = tmp_path / "x.fmu"
+    fake.write_text("hello")
+    status, out, _ = run(capsys, fake)
+    assert status == 1 and out[0].startswith(f"{fake}: not a zip archive, so not an FMU")
+
+
+# -- the interpreter loader -------------------------------------------------------------------------
+
+
+def test_loader_check_on_fake_fmus(fmu_dir, tmp_path, capsys):
+    built = fmu_path(fmu_dir, "planner")
+    complete = with_loader(built, tmp_path / "complete.fmu", config=LOADER)
+    assert validate_fmu(complete).problems == []
+    no_loader = validate_fmu(built).problems
+    assert no_loader == ["no interpreter loader (neither binaries/linux64/wmr_planner_pythonfmu.so nor "
+                         f"{LOADER_CONFIG}): the FMU runs only in a host process that has already loaded libpython"]
+    no_library = with_loader(built, tmp_path / "no_library.fmu", config=LOADER, library=False)
+    assert validate_fmu(no_library).problems == [
+        "interpreter loader: no binaries/linux64/wmr_planner_pythonfmu.so (pythonfmu's library, which the loader opens)"]
+    no_config = with_loader(built, tmp_path / "no_config.fmu")
+    assert validate_fmu(no_config).problems == [
+        f"interpreter loader: no {LOADER_CONFIG} (where the loader finds libpython)"]
+    for key in LOADER_KEYS:
+        partial = with_loader(built, tmp_path / f"no_{key}.fmu", config={k: v for k, v in LOADER.items() if k != key})
+        assert validate_fmu(partial).problems == [f"{LOADER_CONFIG}: no key '{key}'"]
+    status, out, _ = run(capsys, complete, no_config)
+    assert status == 1 and out[0].startswith(f"{complete}: OK (FMI 2.0 co-simulation FMU wmr_planner, 3 inputs")
+    assert out[1:] == [f"{no_config}: interpreter loader: no {LOADER_CONFIG} (where the loader finds libpython)"]
+
+
+def test_an_fmu_of_another_project_gets_only_the_generic_checks(fmu_dir, tmp_path):
+    foreign = rewrite(fmu_path(fmu_dir, "planner"), tmp_path / "wmr_planner.fmu", drop=(FINGERPRINT_MEMBER,))
+    assert validate_fmu(foreign).problems == []
+
+
+def test_loader_problems_reads_the_config_only_when_there():
+    names = {"binaries/linux64/m_pythonfmu.so", LOADER_CONFIG}
+    assert loader_problems(names, "m", lambda member: b"{not json") [0].startswith(f"{LOADER_CONFIG}: not JSON")
+    assert loader_problems(names, "m", lambda member: b"[]") == [f"{LOADER_CONFIG}: not a JSON object"]
+
+
+# -- broken SSP archives ----------------------------------------------------------------------------
+
+
+def broken_ssp(paper_ssp, tmp_path, ssd=None, **kwargs):
+    replace = dict(kwargs.pop("replace", {}))
+    if ssd is not None:
+        replace["SystemStructure.ssd"] = ssd
+    return rewrite(paper_ssp, tmp_path / "broken.ssp", replace=replace, **kwargs)
+
+
+@pytest.mark.parametrize("change, expected", [
+    pytest.param(lambda t: t.replace('startConnector="v_r" endElement="pifc_v" endConnector="r"',
+                                     'startConnector="v_r" endElement="pifc_v" endConnector="q"'),
+                 "connection planner.v_r -> pifc_v.q: component 'pifc_v' declares no connector 'q'", id="undeclared"),
+    pytest.param(lambda t: t.replace('<ssd:Connector name="u1" kind="input">', '<ssd:Connector name="u9" kind="input">')
+                 .replace('endConnector="u1"', 'endConnector="u9"'),
+                 "component 'plant': connector 'u9' matches no variable of its FMU", id="missing-in-fmu"),
+    pytest.param(lambda t: t.replace('<ssd:Connector name="x_r" kind="output">\n            <ssc:Real unit="m"/>',
+                                     '<ssd:Connector name="x_r" kind="output">\n            <ssc:Integer/>'),
+                 "component 'planner': connector 'x_r' is Integer but the FMU variable is Real", id="type"),
+    pytest.param(lambda t: t.replace('startElement="plant" startConnector="x" endElement="planner" endConnector="x"',
+                                     'startElement="plant" startConnector="theta" endElement="planner" endConnector="x"'),
+                 "connection plant.theta -> planner.x: joins unit rad to unit m", id="unit"),
+    pytest.param(lambda t: t.replace('startElement="plant" startConnector="x" endElement="planner" endConnector="x"',
+                                     'startElement="planner" startConnector="x" endElement="plant" endConnector="x"'),
+                 "connection planner.x -> plant.x: planner.x must be an output, it is an input", id="causality"),
+    pytest.param(lambda t: t.replace('endElement="planner" endConnector="y"', 'endElement="planner" endConnector="x"'),
+                 "connection plant.y -> planner.x: planner.x is already fed by plant.x", id="fed-twice"),
+    pytest.param(lambda t: t.replace('startElement="disturbance"', 'startElement="wind"', 1),
+                 "connection wind.d1 -> plant.d1: there is no component 'wind'", id="no-element"),
+])
+def test_a_broken_connection_is_named(paper_ssp, tmp_path, capsys, change, expected):
+    broken = broken_ssp(paper_ssp, tmp_path, ssd=change)
+    status, out, _ = run(capsys, broken)
+    assert status == 1
+    assert any(line.startswith(f"{broken}: SystemStructure.ssd line ") and line.endswith(expected) for line in out), out
+
+
+def test_a_missing_source_is_named(paper_ssp, tmp_path, capsys):
+    broken = broken_ssp(paper_ssp, tmp_path, drop=("resources/pifc_v.ssv", "resources/wmr_planner.fmu"))
+    status, out, _ = run(capsys, broken)
+    assert status == 1
+    assert any(line.endswith("parameter binding of component 'pifc_v' refers to resources/pifc_v.ssv, which is not "
+                             "in the archive") for line in out)
+    assert any(line.endswith("component 'planner' refers to resources/wmr_planner.fmu, which is not in the archive")
+               for line in out)
+
+
+@pytest.mark.parametrize("change, expected", [
+    pytest.param(lambda t: t.replace('<ssv:Integer value="0"/>', '<ssv:Real value="0.0"/>', 1),
+                 "resources/pifc_v.ssv line 28: component 'pifc_v': parameter 'mode' is given as Real but the FMU "
+                 "variable is Integer", id="type"),
+    pytest.param(lambda t: t.replace('name="beta"', 'name="gamma"'),
+                 "resources/pifc_v.ssv line 4: component 'pifc_v': parameter 'gamma' matches no variable of its FMU",
+                 id="unknown"),
+    pytest.param(lambda t: t.replace('name="beta"', 'name="u"'),
+                 "resources/pifc_v.ssv line 4: component 'pifc_v': parameter 'u' sets an output, which a binding "
+                 "cannot set", id="output"),
+    pytest.param(lambda t: t.replace('<ssv:Real value="1.0" unit="s"/>', '<ssv:Real value="1.0" unit="m"/>', 1),
+                 "resources/pifc_v.ssv line 7: component 'pifc_v': parameter 'T_sigma' has unit m but the FMU "
+                 "variable has unit s", id="unit"),
+])
+def test_a_broken_parameter_binding_is_named(paper_ssp, tmp_path, capsys, change, expected):
+    broken = broken_ssp(paper_ssp, tmp_path, replace={"resources/pifc_v.ssv": change})
+    status, out, _ = run(capsys, broken)
+    assert status == 1 and f"{broken}: {expected}" in out, out
+
+
+def test_bad_xml_and_schema_violations_are_named(paper_ssp, tmp_path, capsys):
+    broken = broken_ssp(paper_ssp, tmp_path, ssd=lambda t: t.replace("</ssd:Connections>", "", 1))
+    status, out, _ = run(capsys, broken)
+    assert status == 1 and len(out) == 1
+    assert out[0].startswith(f"{broken}: SystemStructure.ssd line ") and "not well-formed XML" in out[0]
+    invalid = broken_ssp(paper_ssp, tmp_path, ssd=lambda t: t.replace("<ssd:Connections>", "<ssd:Wires/><ssd:Connections>"))
+    status, out, _ = run(capsys, invalid)
+    assert status == 1 and any("SystemStructure.ssd line" in line and "Wires" in line for line in out), out
+    bad_ssv = broken_ssp(paper_ssp, tmp_path, replace={"resources/plant.ssv": lambda t: t.replace("<ssv:Parameters>", "")})
+    status, out, _ = run(capsys, bad_ssv)
+    assert status == 1 and any(line.startswith(f"{bad_ssv}: resources/plant.ssv line ") for line in out), out
+
+
+def test_a_broken_fmu_inside_the_ssp_is_named_with_its_member(fmu_dir, paper_ssp, tmp_path, capsys):
+    broken_fmu = rewrite(fmu_path(fmu_dir, "plant"), tmp_path / "wmr_plant.fmu", drop=("binaries/",))
+    broken = broken_ssp(paper_ssp, tmp_path, drop=("resources/wmr_plant.fmu",),
+                        add={"resources/wmr_plant.fmu": broken_fmu.read_bytes()})
+    status, out, _ = run(capsys, broken)
+    assert status == 1
+    assert f"{broken}: resources/wmr_plant.fmu: no binary for linux64 (binaries/linux64/wmr_plant.so)" in out
+
+
+# -- paths ------------------------------------------------------------------------------------------
+
+
+def test_paths_that_are_no_artefacts_exit_2_with_one_line_each(tmp_path, fmu_dir, capsys):
+    text = tmp_path / "notes.txt"
+    text.write_text("")
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    status, out, err = run(capsys, tmp_path / "missing.fmu", text, empty, fmu_path(fmu_dir, "plant"))
+    assert status == 2
+    assert err == [f"wmr-cosim validate: error: {tmp_path / 'missing.fmu'}: no such file or folder",
+                   f"wmr-cosim validate: error: {text}: not an FMU or SSP archive (the name must end in .fmu or .ssp)",
+                   f"wmr-cosim validate: error: {empty}: the folder holds no .fmu or .ssp file"]
+    assert len(out) == 1 and out[0].startswith(f"{fmu_path(fmu_dir, 'plant')}:")  # the good path is still checked
+
+
+def test_command_line(fmu_dir, tmp_path):
+    complete = with_loader(fmu_path(fmu_dir, "plant"), tmp_path / "wmr_plant.fmu", config=LOADER)
+    r = subprocess.run([sys.executable, "-m", "wmr_cosim", "validate", str(complete)], capture_output=True, text=True)
+    assert (r.returncode, r.stderr) == (0, "")
+    assert r.stdout == f"{complete}: OK (FMI 2.0 co-simulation FMU wmr_plant, 4 inputs, 6 outputs, 10 parameters)\n"
+    r = subprocess.run([sys.executable, "-m", "wmr_cosim", "validate", str(tmp_path / "nothing.ssp")],
+                       capture_output=True, text=True)
+    assert (r.returncode, r.stdout, len(r.stderr.splitlines())) == (2, "", 1)
+    r = subprocess.run([sys.executable, "-m", "wmr_cosim", "validate", "--help"], capture_output=True, text=True)
+    assert r.returncode == 0 and "No FMU code runs" in r.stdout

@@ -1,0 +1,425 @@
+"""Checking FMUs and SSP archives without running any FMU code (``wmr-cosim validate``).
+
+Every check reads files only: the archives' member lists, ``modelDescription.xml`` (with
+fmpy's reader) and the SSP documents; no FMU library is loaded. Each check returns the
+problems it finds as one-line texts, all of them rather than the first.
+
+An FMU:
+
+* fmpy's validation (:func:`fmpy.validate_fmu`: the FMI schema, variable names, the model
+  structure, start values, causality and variability, units defined);
+* an FMI 2.0 co-simulation FMU with a binary for linux64 (``binaries/linux64/<id>.so``);
+* every unit defined in ``UnitDefinitions`` whose name is an SI unit this project uses has
+  the base-unit exponents of that name (``m/s`` is m s^-1);
+* for this project's FMUs (those holding ``resources/wmr_cosim_build.json``): the interpreter
+  loader is there (:func:`loader_problems`).
+
+An SSP archive:
+
+* ``SystemStructure.ssd``, every ``.ssv`` and every inline parameter set valid against the
+  SSP 1.0 schemas;
+* every ``source`` (FMUs, parameter files) present in the archive;
+* every FMU in it checked as above;
+* every connector of a component matching a variable of its FMU (causality, type, unit);
+* every connection resolved: both elements and connectors exist, it goes from an output to an
+  input, the types are equal, and the units are equal where both ends declare one; every input
+  fed at most once;
+* every parameter binding resolved: each value names a variable of the FMU that a binding
+  may set (a parameter or an input), of a matching type and, where both declare one, unit.
+"""
+
+import io
+import json
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath
+
+from fmpy import read_model_description
+from fmpy.validation import validate_fmu as fmpy_validate_fmu
+from lxml import etree
+
+from .components.build import FINGERPRINT_MEMBER
+from .components.interface import UNITS
+from .core.errors import UserError
+from .ssp import schema
+from .ssp.ssd import NAMESPACES, SSD_NAME, _relative_path
+
+__all__ = ["Report", "artefacts", "validate", "validate_fmu", "validate_ssp", "loader_problems",
+           "LINUX64", "LOADER_CONFIG", "LOADER_KEYS"]
+
+LINUX64 = "binaries/linux64"
+LOADER_CONFIG = "resources/wmr_cosim_loader.json"
+LOADER_KEYS = ("libpython", "python")
+KINDS = {".fmu": "FMU", ".ssp": "SSP"}
+
+_BASE_UNIT_FIELDS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+# Types a binding value may have for each FMU variable type (SSP 1.0: an Integer value fits a Real).
+_BINDABLE = {"Real": ("Real", "Integer"), "Integer": ("Integer",), "Enumeration": ("Integer", "Enumeration"),
+             "Boolean": ("Boolean",), "String": ("String",)}
+_VALUE_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration")
+
+
+@dataclass
+class Report:
+    """What :func:`validate` found in one file: its problems, and a summary when there are none."""
+
+    path: Path
+    problems: list = field(default_factory=list)
+    summary: str = ""
+
+
+def artefacts(path):
+    """The FMU and SSP files ``path`` names: itself, or the ``*.fmu`` and ``*.ssp`` files of a folder.
+
+    Raises
+    ------
+    UserError
+        If ``path`` does not exist, is not an ``.fmu`` or ``.ssp`` file, or is a folder holding none.
+    """
+    path = Path(path)
+    if path.is_dir():
+        found = sorted(p for p in path.iterdir() if p.suffix.lower() in KINDS and p.is_file())
+        if not found:
+            raise UserError(f"{path}: the folder holds no .fmu or .ssp file")
+        return found
+    if not path.exists():
+        raise UserError(f"{path}: no such file or folder")
+    if path.suffix.lower() not in KINDS:
+        raise UserError(f"{path}: not an FMU or SSP archive (the name must end in .fmu or .ssp)")
+    return [path]
+
+
+def validate(path):
+    """Check one FMU or SSP archive (by its suffix); a :class:`Report`."""
+    path = Path(path)
+    if KINDS.get(path.suffix.lower()) == "SSP":
+        return validate_ssp(path)
+    return validate_fmu(path)
+
+
+# -- FMUs -----------------------------------------------------------------------------------------
+
+
+def _zip_members(data, what):
+    """``(ZipFile, set of member names)``, or raise ValueError with the problem."""
+    try:
+        archive = zipfile.ZipFile(data)
+        return archive, set(archive.namelist())
+    except (zipfile.BadZipFile, OSError, EOFError) as e:
+        raise ValueError(f"not a zip archive, so not an {what} ({e})") from None
+
+
+def loader_problems(names, model_identifier, read):
+    """Problems of the interpreter loader in an FMU of this project.
+
+    The FMU's ``binaries/linux64/<id>.so`` is the loader, which finds a shared libpython and
+    opens pythonfmu's library ``binaries/linux64/<id>_pythonfmu.so``; what it found at build
+    time is in ``resources/wmr_cosim_loader.json``, with the keys of :data:`LOADER_KEYS`.
+
+    Parameters
+    ----------
+    names : set of str
+        The members of the FMU archive.
+    model_identifier : str
+    read : callable
+        ``read(member)`` gives the bytes of a member.
+    """
+    library = f"{LINUX64}/{model_identifier}_pythonfmu.so"
+    if library not in names and LOADER_CONFIG not in names:
+        return [f"no interpreter loader (neither {library} nor {LOADER_CONFIG}): the FMU runs only in a host "
+                "process that has already loaded libpython"]
+    problems = []
+    if library not in names:
+        problems.append(f"interpreter loader: no {library} (pythonfmu's library, which the loader opens)")
+    if LOADER_CONFIG not in names:
+        problems.append(f"interpreter loader: no {LOADER_CONFIG} (where the loader finds libpython)")
+        return problems
+    try:
+        config = json.loads(read(LOADER_CONFIG))
+    except ValueError as e:
+        return problems + [f"{LOADER_CONFIG}: not JSON ({e})"]
+    if not isinstance(config, dict):
+        return problems + [f"{LOADER_CONFIG}: not a JSON object"]
+    problems += [f"{LOADER_CONFIG}: no key '{key}'" for key in LOADER_KEYS if key not in config]
+    return problems
+
+
+def _unit_problems(md):
+    problems = []
+    for unit in md.unitDefinitions:
+        expected = UNITS.get(unit.name)
+        if expected is None or unit.baseUnit is None:
+            continue
+        declared = {k: getattr(unit.baseUnit, k) for k in _BASE_UNIT_FIELDS if getattr(unit.baseUnit, k)}
+        if declared != expected or unit.baseUnit.factor != 1.0 or unit.baseUnit.offset != 0.0:
+            problems.append(f"unit '{unit.name}': BaseUnit {declared or 'dimensionless'} does not match its name "
+                            f"({expected or 'dimensionless'})")
+    return problems
+
+
+def _fmu_problems(fmu):
+    """``(problems, model description or None)`` of an FMU: a path, or the bytes of one (inside an SSP)."""
+    fresh = (lambda: io.BytesIO(fmu)) if isinstance(fmu, bytes) else (lambda: str(fmu))
+    try:
+        archive, names = _zip_members(fresh(), "FMU")
+    except ValueError as e:
+        return [str(e)], None
+    with archive:
+        if "modelDescription.xml" not in names:
+            return ["no modelDescription.xml"], None
+        problems = [f"modelDescription.xml: {p}" for p in fmpy_validate_fmu(fresh())]
+        try:
+            md = read_model_description(fresh(), validate=False)
+        except Exception as e:  # an XML that fmpy cannot read at all: its problem is reported above
+            return problems or [f"modelDescription.xml: {e}"], None
+        if md.fmiVersion != "2.0":
+            return problems + [f"FMI {md.fmiVersion}: wmr-cosim checks and runs FMI 2.0 FMUs"], md
+        if md.coSimulation is None:
+            return problems + ["no co-simulation interface: wmr-cosim runs FMI 2.0 co-simulation FMUs"], md
+        identifier = md.coSimulation.modelIdentifier
+        binary = f"{LINUX64}/{identifier}.so"
+        if binary not in names:
+            problems.append(f"no binary for linux64 ({binary})")
+        problems += _unit_problems(md)
+        if FINGERPRINT_MEMBER in names:  # this project's FMU
+            problems += loader_problems(names, identifier, archive.read)
+    return problems, md
+
+
+def _fmu_summary(md):
+    count = lambda causality: sum(v.causality == causality for v in md.modelVariables)  # noqa: E731
+    return (f"FMI {md.fmiVersion} co-simulation FMU {md.coSimulation.modelIdentifier}, {count('input')} inputs, "
+            f"{count('output')} outputs, {count('parameter')} parameters")
+
+
+def validate_fmu(path):
+    """Check the FMU at ``path``; a :class:`Report`."""
+    path = Path(path)
+    problems, md = _fmu_problems(path)
+    return Report(path, problems, "" if problems else _fmu_summary(md))
+
+
+# -- SSP archives ---------------------------------------------------------------------------------
+
+
+def _parser():
+    return etree.XMLParser(resolve_entities=False, load_dtd=False, no_network=True)  # untrusted input
+
+
+def _q(qualified):
+    prefix, _, name = qualified.partition(":")
+    return f"{{{NAMESPACES[prefix]}}}{name}"
+
+
+def _a(word):
+    return f"{'an' if word[0] in 'aeiou' else 'a'} {word}"
+
+
+def _local(element):
+    return etree.QName(element).localname
+
+
+class _SspCheck:
+    """The checks of one SSP archive; ``problems`` collects their findings."""
+
+    def __init__(self, archive, names):
+        self.archive = archive
+        self.names = names
+        self.problems = []
+        self.fmus = {}  # member -> model description (None if unreadable)
+        self.counts = (0, 0)  # components, connections
+
+    def problem(self, where, element, text):
+        line = f" line {element.sourceline}" if element is not None and element.sourceline else ""
+        self.problems.append(f"{where}{line}: {text}")
+
+    def parse(self, member):
+        try:
+            return etree.fromstring(self.archive.read(member), _parser())
+        except etree.XMLSyntaxError as e:
+            self.problems.append(f"{member} line {e.lineno}: not well-formed XML: {' '.join(str(e.msg).split())}")
+            return None
+
+    def schema(self, document, name, where):
+        for line, message in schema.errors(document, name):
+            self.problems.append(f"{where} line {line}: {message}")
+
+    def member(self, source, element, who):
+        """The archive member ``source`` (relative to the SSD) refers to, or None with a problem."""
+        relative = _relative_path(source)
+        if relative is None:
+            self.problem(SSD_NAME, element, f"{who} refers to {source!r}, which is not a relative path inside "
+                         "the archive")
+            return None
+        member = relative.as_posix()
+        if member not in self.names:
+            self.problem(SSD_NAME, element, f"{who} refers to {source}, which is not in the archive")
+            return None
+        return member
+
+    def model_description(self, member):
+        if member not in self.fmus:
+            problems, md = _fmu_problems(self.archive.read(member))
+            self.problems += [f"{member}: {p}" for p in problems]
+            self.fmus[member] = md
+        return self.fmus[member]
+
+    def run(self):
+        root = self.parse(SSD_NAME)
+        if root is None:
+            return
+        self.schema(root, schema.SSD_SCHEMA, SSD_NAME)
+        checked_elsewhere = (_q("ssd:Component"), _q("ssd:ParameterBinding"))
+        for element in root.iter():
+            if isinstance(element.tag, str) and element.get("source") is not None and element.tag not in checked_elsewhere:
+                name = element.get("name")
+                self.member(element.get("source"), element, f"{_local(element)} '{name}'" if name else _local(element))
+        system = root.find("ssd:System", NAMESPACES)
+        if system is None:
+            return
+        components = {}
+        for component in system.iterfind("ssd:Elements/ssd:Component", NAMESPACES):
+            components[component.get("name")] = (component, self.component(component))
+        self.connections(system, components)
+        self.counts = (len(components), len(system.findall("ssd:Connections/ssd:Connection", NAMESPACES)))
+
+    def component(self, element):
+        """Check one component; its FMU's variables by name (None if the FMU cannot be read)."""
+        name = element.get("name")
+        who = f"component '{name}'"
+        member = self.member(element.get("source", ""), element, who)
+        md = self.model_description(member) if member and member.lower().endswith(".fmu") else None
+        variables = None if md is None else {v.name: v for v in md.modelVariables}
+        for connector in element.iterfind("ssd:Connectors/ssd:Connector", NAMESPACES):
+            self.connector(connector, who, variables)
+        for binding in element.iterfind("ssd:ParameterBindings/ssd:ParameterBinding", NAMESPACES):
+            self.binding(binding, who, variables)
+        return variables
+
+    def connector(self, connector, who, variables):
+        if variables is None:
+            return
+        name, kind = connector.get("name"), connector.get("kind")
+        var = variables.get(name)
+        if var is None:
+            self.problem(SSD_NAME, connector, f"{who}: connector '{name}' matches no variable of its FMU")
+            return
+        if kind in ("input", "output", "parameter", "calculatedParameter") and var.causality != kind:
+            self.problem(SSD_NAME, connector, f"{who}: connector '{name}' is declared {kind} but the FMU variable "
+                         f"is {var.causality}")
+        typed = next((c for c in connector if isinstance(c.tag, str) and c.tag.startswith(f"{{{NAMESPACES['ssc']}}}")),
+                     None)
+        if typed is not None:
+            if _local(typed) != var.type:
+                self.problem(SSD_NAME, connector, f"{who}: connector '{name}' is {_local(typed)} but the FMU variable "
+                             f"is {var.type}")
+            unit = typed.get("unit")
+            if unit and var.unit and unit != var.unit:
+                self.problem(SSD_NAME, connector, f"{who}: connector '{name}' has unit {unit} but the FMU variable "
+                             f"has unit {var.unit}")
+
+    def binding(self, binding, who, variables):
+        source = binding.get("source")
+        if source is not None:
+            member = self.member(source, binding, f"parameter binding of {who}")
+            if member is None:
+                return
+            where, parameter_set = member, self.parse(member)
+            if parameter_set is None:
+                return
+            self.schema(parameter_set, schema.SSV_SCHEMA, member)
+        else:
+            where = SSD_NAME
+            parameter_set = binding.find("ssd:ParameterValues/ssv:ParameterSet", NAMESPACES)
+            if parameter_set is None:
+                return  # the SSD schema check has reported what is there instead
+            self.schema(parameter_set, schema.SSV_SCHEMA, SSD_NAME)
+        if variables is None or binding.find("ssd:ParameterMapping", NAMESPACES) is not None:
+            return  # names through a mapping are not resolved here
+        prefix = binding.get("prefix", "")
+        for parameter in parameter_set.iterfind("ssv:Parameters/ssv:Parameter", NAMESPACES):
+            name = prefix + (parameter.get("name") or "")
+            value = next((c for c in parameter if isinstance(c.tag, str) and _local(c) in _VALUE_TYPES), None)
+            var = variables.get(name)
+            text = f"{who}: parameter '{name}'"
+            if var is None:
+                self.problem(where, parameter, f"{text} matches no variable of its FMU")
+            elif var.causality not in ("parameter", "input"):
+                self.problem(where, parameter, f"{text} sets {_a(var.causality)}, which a binding cannot set")
+            elif value is not None and _local(value) not in _BINDABLE.get(var.type, (var.type,)):
+                self.problem(where, parameter, f"{text} is given as {_local(value)} but the FMU variable is {var.type}")
+            elif value is not None and value.get("unit") and var.unit and value.get("unit") != var.unit:
+                self.problem(where, parameter, f"{text} has unit {value.get('unit')} but the FMU variable has unit "
+                             f"{var.unit}")
+
+    def connections(self, system, components):
+        system_connectors = {c.get("name") for c in system.iterfind("ssd:Connectors/ssd:Connector", NAMESPACES)}
+        fed = {}
+        for connection in system.iterfind("ssd:Connections/ssd:Connection", NAMESPACES):
+            ends = [(connection.get(f"{end}Element"), connection.get(f"{end}Connector")) for end in ("start", "end")]
+            text = "connection " + " -> ".join(f"{e}.{c}" if e else f"{c}" for e, c in ends)
+            resolved = []
+            for (element_name, connector_name), causality in zip(ends, ("output", "input")):
+                resolved.append(self.end(connection, text, element_name, connector_name, causality, components,
+                                         system_connectors))
+            target = ends[1]
+            if target in fed:
+                self.problem(SSD_NAME, connection, f"{text}: {'.'.join(filter(None, target))} is already fed by "
+                             f"{fed[target]}")
+            fed[target] = ".".join(filter(None, ends[0]))
+            if None in resolved:
+                continue
+            (start_var, start_unit), (end_var, end_unit) = resolved
+            if start_var.type != end_var.type:
+                self.problem(SSD_NAME, connection, f"{text}: joins {start_var.type} to {end_var.type}")
+            elif start_unit and end_unit and start_unit != end_unit:
+                self.problem(SSD_NAME, connection, f"{text}: joins unit {start_unit} to unit {end_unit}")
+
+    def end(self, connection, text, element_name, connector_name, causality, components, system_connectors):
+        """``(FMU variable, declared unit)`` of one end, or None (a system connector, or a problem reported)."""
+        if element_name is None:
+            if connector_name not in system_connectors:
+                self.problem(SSD_NAME, connection, f"{text}: the system declares no connector '{connector_name}'")
+            return None
+        if element_name not in components:
+            self.problem(SSD_NAME, connection, f"{text}: there is no component '{element_name}'")
+            return None
+        element, variables = components[element_name]
+        connector = next((c for c in element.iterfind("ssd:Connectors/ssd:Connector", NAMESPACES)
+                          if c.get("name") == connector_name), None)
+        if connector is None:
+            self.problem(SSD_NAME, connection, f"{text}: component '{element_name}' declares no connector "
+                         f"'{connector_name}'")
+            return None
+        if variables is None:
+            return None
+        var = variables.get(connector_name)
+        if var is None:
+            return None  # reported with the connector
+        if var.causality != causality:
+            self.problem(SSD_NAME, connection, f"{text}: {element_name}.{connector_name} must be an {causality}, "
+                         f"it is {_a(var.causality)}")
+            return None
+        typed = next((c for c in connector if isinstance(c.tag, str) and c.get("unit")), None)
+        return var, (typed.get("unit") if typed is not None else None) or var.unit
+
+
+def validate_ssp(path):
+    """Check the SSP archive at ``path``; a :class:`Report`."""
+    path = Path(path)
+    try:
+        archive, names = _zip_members(path, "SSP archive")
+    except ValueError as e:
+        return Report(path, [str(e)])
+    with archive:
+        bad = [n for n in names if PurePosixPath(n).is_absolute() or ".." in PurePosixPath(n).parts]
+        if bad:
+            return Report(path, [f"member {bad[0]!r} has an absolute path or a '..' component"])
+        if SSD_NAME not in names:
+            return Report(path, [f"no {SSD_NAME}"])
+        check = _SspCheck(archive, names)
+        check.run()
+    if check.problems:
+        return Report(path, check.problems)
+    components, connections = check.counts
+    return Report(path, [], f"SSP 1.0, {components} components of {len(check.fmus)} FMUs, {connections} connections")
