@@ -36,15 +36,19 @@ def run(capsys, *paths):
 
 
 def with_loader(source, target, config=None, library=True):
-    """A copy of a built FMU with the interpreter loader's members (the loader itself is the FMU's .so)."""
+    """A copy of a built FMU with only the given interpreter loader's members (the loader itself is
+    the FMU's .so): pythonfmu's library beside it when ``library``, the loader's config when given."""
     with zipfile.ZipFile(source) as z:
-        identifier = next(n for n in z.namelist() if n.startswith("binaries/linux64/"))[len("binaries/linux64/"):-3]
+        identifier = next(
+            n for n in z.namelist() if n.startswith("binaries/linux64/") and not n.endswith("_pythonfmu.so")
+        )[len("binaries/linux64/"):-3]
+    library_member = f"binaries/linux64/{identifier}_pythonfmu.so"
     add = {}
     if library:
-        add[f"binaries/linux64/{identifier}_pythonfmu.so"] = b"\x7fELF not really"
+        add[library_member] = b"\x7fELF not really"
     if config is not None:
         add[LOADER_CONFIG] = json.dumps(config).encode()
-    return rewrite(source, target, add=add)
+    return rewrite(source, target, drop=(library_member, LOADER_CONFIG), add=add)
 
 
 LOADER = {"libpython": "/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0", "python": "/usr/bin/python3.11"}
@@ -56,7 +60,7 @@ LOADER = {"libpython": "/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0", "python
 def test_every_artefact_build_makes_passes(fmu_dir, paper_ssp, capsys):
     status, out, err = run(capsys, fmu_dir)
     assert [line for line in out if ": OK (" not in line] == [] and (status, err) == (0, [])
-    names = sorted(f"{COMPONENTS[n].module}.fmu" for n in COMPONENTS) + ["paper_case.ssp"]
+    names = sorted([f"{COMPONENTS[n].module}.fmu" for n in COMPONENTS] + ["paper_case.ssp"])
     assert sorted(line.split(": OK")[0].rsplit("/", 1)[-1] for line in out) == names
 
 
@@ -110,7 +114,8 @@ def test_loader_check_on_fake_fmus(fmu_dir, tmp_path, capsys):
     built = fmu_path(fmu_dir, "planner")
     complete = with_loader(built, tmp_path / "complete.fmu", config=LOADER)
     assert validate_fmu(complete).problems == []
-    no_loader = validate_fmu(built).problems
+    assert validate_fmu(built).problems == []  # build gives every FMU its loader
+    no_loader = validate_fmu(with_loader(built, tmp_path / "no_loader.fmu", library=False)).problems
     assert no_loader == ["no interpreter loader (neither binaries/linux64/wmr_planner_pythonfmu.so nor "
                          f"{LOADER_CONFIG}): the FMU runs only in a host process that has already loaded libpython"]
     no_library = with_loader(built, tmp_path / "no_library.fmu", config=LOADER, library=False)

@@ -1,7 +1,5 @@
 """``python -m wmr_cosim`` is the ``wmr-cosim`` command."""
 
-import sys
+from .cli import console
 
-from .cli import main
-
-sys.exit(main())
+console()

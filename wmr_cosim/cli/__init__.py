@@ -6,12 +6,14 @@ failed (a diverging loop, a component that stopped), also one line.
 """
 
 import argparse
+import atexit
+import os
 import sys
 import traceback
 
 from ..core.errors import SimulationError, UserError
 
-__all__ = ["main", "build_parser", "add_command", "EXIT_OK", "EXIT_INTERNAL", "EXIT_USER", "EXIT_SIMULATION"]
+__all__ = ["main", "console", "build_parser", "add_command", "EXIT_OK", "EXIT_INTERNAL", "EXIT_USER", "EXIT_SIMULATION"]
 
 EXIT_OK = 0
 EXIT_INTERNAL = 1
@@ -77,3 +79,25 @@ def main(argv=None):
         print(f"wmr-cosim {args.command}: internal error (this is a bug; the traceback is above)", file=sys.stderr)
         return EXIT_INTERNAL
     return EXIT_OK if status is None else status
+
+
+def console():
+    """The ``wmr-cosim`` process: :func:`main`, then an exit that tears no native library down.
+
+    Once everything is written, the exit handlers run (temporary folders go) and the streams
+    are flushed; then the process ends with ``os._exit``.  A normal interpreter exit would
+    also run the finalizers of the native libraries loaded (OpenBLAS's thread pool, the
+    FMUs' pythonfmu library), and OpenBLAS's shutdown aborted the process in about one run
+    in three on a terminal ("corrupted double-linked list" while it joins its threads),
+    after the run had succeeded.
+    """
+    status = main()
+    try:
+        atexit._run_exitfuncs()
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):  # a closed pipe: nothing more to say
+                pass
+        os._exit(status)
