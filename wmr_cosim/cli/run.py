@@ -4,6 +4,7 @@ import sys
 from pathlib import Path
 
 from . import add_command
+from ..archive import parse_limits
 from ..core.errors import SimulationError
 from ..fileio import ensure_output_dir
 
@@ -34,6 +35,10 @@ def add_commands(subparsers):
                    help="override a parameter (or an input's start value) after the SSP's bindings; repeatable")
     p.add_argument("--bound", type=float, default=None, metavar="B",
                    help="stop the run as diverged when a signal's magnitude exceeds B (default 1e6)")
+    p.add_argument("--unpack-limits", metavar="member=SIZE,total=SIZE,ratio=R",
+                   help="bounds on unpacking the SSP archive and each FMU: size of one member, of all members "
+                   "of one archive, and expansion ratio of a member over 1 MiB (default member=512M,total=2G,"
+                   "ratio=200; SIZE in bytes or with k, M, G)")
     p.add_argument("--in-process", action="store_true",
                    help="run the loop of Fig. 3 from the core math, without FMUs (same parameters and columns)")
     p.add_argument("--no-plots", action="store_true", help="do not write the figures")
@@ -81,6 +86,7 @@ def run(args):
     from ..orchestrator.results import write_failure, write_results
     from ..orchestrator.simulate import simulate_ssp
 
+    limits = parse_limits(args.unpack_limits) if args.unpack_limits is not None else None
     out = ensure_output_dir(args.out)
     quiet = args.quiet
     ssp = Path(args.ssp) if args.ssp else _paper_case(out, quiet)
@@ -103,7 +109,7 @@ def run(args):
         result = simulate_ssp(ssp, stop_time=args.stop_time, step_size=args.step, algorithm=args.algorithm,
                               order=order, overrides=args.overrides,
                               bound=args.bound if args.bound is not None else DEFAULT_BOUND,
-                              progress=progress, in_process=args.in_process, on_ready=on_ready)
+                              progress=progress, in_process=args.in_process, on_ready=on_ready, limits=limits)
     except SimulationError as error:
         progress.close()
         write_failure(error, out, ssp)

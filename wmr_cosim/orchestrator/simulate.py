@@ -41,7 +41,7 @@ def resolve_settings(system, stop_time=None, step_size=None, algorithm=None, ord
 
 
 def simulate_ssp(ssp, stop_time=None, step_size=None, algorithm=None, order=None, overrides=(),
-                 bound=DEFAULT_BOUND, progress=None, in_process=False, on_ready=None):
+                 bound=DEFAULT_BOUND, progress=None, in_process=False, on_ready=None, limits=None):
     """Co-simulate the system in ``ssp`` (an .ssp archive, a folder or an .ssd file).
 
     Parameters
@@ -62,12 +62,14 @@ def simulate_ssp(ssp, stop_time=None, step_size=None, algorithm=None, order=None
         Run the loop of Fig. 3 from the core math instead of the FMUs.
     on_ready : callable, optional
         Called as ``on_ready(system, settings)`` once everything is checked, before the run.
+    limits : wmr_cosim.archive.UnpackLimits, optional
+        Bounds on unpacking the SSP archive and its FMUs (default ``wmr_cosim.archive.DEFAULT_LIMITS``).
 
     Returns
     -------
     RunResult
     """
-    with open_ssp(ssp) as package:
+    with open_ssp(ssp, limits) as package:
         system = load_system(package)
         for assignment in overrides:
             system.set_parameter(assignment)

@@ -22,16 +22,22 @@ import atexit
 import ctypes
 import hashlib
 import itertools
+import os
 import shutil
 import tempfile
+import threading
 import weakref
 from collections import deque
 from pathlib import Path
 
-from fmpy import calloc, extract, free
+import fmpy
+from fmpy import calloc, free
 from fmpy.fmi1 import FMICallException, printLogMessage
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+from ..archive import safe_unpack
+from ..core.errors import UserError
 
 __all__ = ["FmuSlave", "FmiLog", "extracted_fmu", "STATUS_NAMES", "FMI_OK", "FMI_WARNING", "FMI_DISCARD", "FMI_FATAL"]
 
@@ -114,17 +120,46 @@ class FmiLog:
 
 _EXTRACTED = {}  # SHA-256 of an FMU file -> the folder it is unpacked in
 _ROOT = []
+_EXTRACT_LOCK = threading.Lock()  # the cache and the unpacking, for runs in several threads
+# Loading a library and instantiating: pythonfmu's first instantiation in a process starts the
+# embedded interpreter's state for it, and fmpy's library loading is not safe to race either.
+_LOAD_LOCK = threading.RLock()
 
 
-def extracted_fmu(fmu_path):
-    """The folder holding the FMU at ``fmu_path`` unpacked: once per process and content."""
-    digest = hashlib.sha256(Path(fmu_path).read_bytes()).hexdigest()
-    folder = _EXTRACTED.get(digest)
-    if folder is None:
-        if not _ROOT:
-            _ROOT.append(tempfile.mkdtemp(prefix="wmr_cosim_fmus_"))
-            atexit.register(shutil.rmtree, _ROOT[0], True)
-        folder = _EXTRACTED[digest] = extract(str(fmu_path), unzipdir=str(Path(_ROOT[0]) / digest[:20]))
+def _one_line(text):
+    """``text`` on one line: its non-empty lines joined by ': '."""
+    return ": ".join(line.strip() for line in str(text).splitlines() if line.strip())
+
+
+def _fmu_member(name):
+    """Whether an FMU member is needed to run it here: the model description, the resources and
+    this platform's binaries (not the documentation, the sources or other platforms' binaries)."""
+    return (name == "modelDescription.xml" or name.startswith("resources/")
+            or name.startswith(f"binaries/{fmpy.platform}/"))
+
+
+def extracted_fmu(fmu_path, limits=None, label=None):
+    """The folder holding the FMU at ``fmu_path`` unpacked: once per process and content.
+
+    Unpacked by :func:`wmr_cosim.archive.safe_unpack` within ``limits`` (messages name the
+    FMU as ``label``, default its path); a failed unpacking leaves nothing behind.
+    """
+    with open(fmu_path, "rb") as f:
+        digest = hashlib.file_digest(f, "sha256").hexdigest()
+    with _EXTRACT_LOCK:
+        folder = _EXTRACTED.get(digest)
+        if folder is None:
+            if not _ROOT:
+                _ROOT.append(tempfile.mkdtemp(prefix="wmr_cosim_fmus_"))
+                atexit.register(shutil.rmtree, _ROOT[0], True)
+            folder = str(Path(_ROOT[0]) / digest[:20])
+            partial = tempfile.mkdtemp(dir=_ROOT[0], prefix=".part-")
+            try:
+                safe_unpack(fmu_path, partial, _fmu_member, label or str(fmu_path), limits, "FMU")
+                os.replace(partial, folder)
+            finally:
+                shutil.rmtree(partial, ignore_errors=True)
+            _EXTRACTED[digest] = folder
     return folder
 
 
@@ -149,12 +184,16 @@ class FmuSlave:
         self.fatal = False
         self.instantiated = False
         unzipdir = extracted_fmu(fmu_path)
-        self.fmu = FMU2Slave(
-            guid=model_description.guid,
-            unzipDirectory=unzipdir,
-            modelIdentifier=model_description.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
+        try:
+            with _LOAD_LOCK:
+                self.fmu = FMU2Slave(
+                    guid=model_description.guid,
+                    unzipDirectory=unzipdir,
+                    modelIdentifier=model_description.coSimulation.modelIdentifier,
+                    instanceName=name,
+                )
+        except Exception as e:  # fmpy raises plain Exceptions and OSErrors for a library it cannot load
+            raise UserError(f"{name}: cannot load the binary of {self.fmu_path.name}: {_one_line(str(e))}") from None
 
     # -- calls through fmpy, with the FMU's own words on failure ----------------------
 
@@ -168,7 +207,15 @@ class FmuSlave:
             raise FmiCallFailed(self, what, e.status, self.log.take(self.name)) from None
 
     def instantiate(self):
-        self.call("fmi2Instantiate", self.fmu.instantiate, False, self.log.callbacks, True)
+        """fmi2Instantiate; an FMU that cannot be instantiated (its Python fails, say) is a UserError
+        with the FMU's own words."""
+        try:
+            with _LOAD_LOCK:
+                self.fmu.instantiate(False, self.log.callbacks, True)
+        except Exception as e:  # fmpy: "Failed to instantiate model" when fmi2Instantiate returns NULL
+            reason = "; ".join(_one_line(text) for level, text in self.log.take(self.name) if level >= FMI_WARNING)
+            raise UserError(f"{self.name}: {self.fmu_path.name} cannot be instantiated: "
+                            f"{reason or _one_line(str(e))}") from None
         self.instantiated = True
         self.component = self.fmu.component
         dll = self.fmu.dll

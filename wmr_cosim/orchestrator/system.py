@@ -17,9 +17,11 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import fmpy
 from fmpy import read_model_description
 
 from ..core.errors import UserError
+from .slave import extracted_fmu
 
 __all__ = ["Element", "Link", "LoadedSystem", "load_system", "derive_order", "parse_value", "SETTABLE"]
 
@@ -143,14 +145,23 @@ def _binding_value(element, entry, var, context):
     raise UserError(f"{context}: {element}.{var.name} is {var.type} but the binding gives {entry.type} {value!r}")
 
 
-def _model_description(path, cache):
+def _model_description(path, cache, package):
+    """The model description of the FMU at ``path``, once it is unpacked safely and has its binary."""
     key = str(path)
     if key not in cache:
+        label = package.label(path.relative_to(package.root).as_posix()) if path.is_relative_to(package.root) \
+            else str(path)
+        folder = Path(extracted_fmu(path, package.limits, label))  # bounded, before anything reads it
         try:
-            cache[key] = read_model_description(str(path), validate=True)
+            md = read_model_description(str(path), validate=True)
         except Exception as e:
             first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise UserError(f"{path.name}: not a valid FMU: {first}") from None
+        if md.coSimulation is not None:
+            binary = f"binaries/{fmpy.platform}/{md.coSimulation.modelIdentifier}{fmpy.sharedLibraryExtension}"
+            if not (folder / binary).is_file():
+                raise UserError(f"{label}: the FMU has no binary for this platform ({binary})")
+        cache[key] = md
     return cache[key]
 
 
@@ -162,7 +173,7 @@ def load_system(package):
     cache = {}
     for comp in structure.components:
         path = package.resolve(comp.source)
-        md = _model_description(path, cache)
+        md = _model_description(path, cache, package)
         if md.coSimulation is None:
             raise UserError(f"{comp.name}: {comp.source} is not a co-simulation FMU")
         if md.fmiVersion != "2.0":

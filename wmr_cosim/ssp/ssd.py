@@ -28,6 +28,7 @@ from urllib.parse import unquote, urlsplit
 from lxml import etree
 
 from .. import __version__
+from ..archive import ZipArchive, require_regular_file
 from ..core.errors import ParameterError, UserError, require_positive
 from ..fileio import atomic_write
 from . import schema
@@ -129,11 +130,14 @@ class SspPackage:
         'archive', 'folder' or 'ssd').
     """
 
-    def __init__(self, path, root, kind):
+    def __init__(self, path, root, kind, archive=None, limits=None):
         self.path = Path(path)
         self.root = Path(root).resolve()
         self.structure = None
         self._archive = kind == "archive"
+        self._zip = archive  # the open ZipArchive: members are unpacked when referred to
+        #: The bounds on unpacking (the archive's, and the FMUs' it holds); None for the defaults.
+        self.limits = limits
         self._base = self.path.parent if kind == "ssd" else self.path  # for naming files in messages
         #: How messages name the SSD, e.g. ``"paper.ssp: SystemStructure.ssd"``.
         self.ssd_label = str(self.path) if kind == "ssd" else self.label(SSD_NAME)
@@ -161,9 +165,16 @@ class SspPackage:
             raise UserError(f"{self._origin}: {referrer} refers to {source!r}: only relative paths "
                             "inside the folder of the SSD are supported")
         path = self.root / relative
+        if self._zip is not None:
+            member = relative.as_posix()
+            if not self._zip.is_file(member):
+                raise UserError(f"{self._origin}: {referrer} refers to {source}, which is not in the archive")
+            if not path.is_file():
+                self._zip.extract(member, self.root)  # only what the system refers to is unpacked
+            return path
         if not path.is_file():
-            where = "which is not in the archive" if self._archive else "which does not exist"
-            raise UserError(f"{self._origin}: {referrer} refers to {source}, {where}")
+            kind = "which is not a regular file" if path.exists() else "which does not exist"
+            raise UserError(f"{self._origin}: {referrer} refers to {source}, {kind}")
         return path
 
 
@@ -388,44 +399,25 @@ def _read(package, ssd_file):
     return package
 
 
-def _check_member(archive, name):
-    """Refuse archive members that would land outside the folder they are unpacked into."""
-    path = PurePosixPath(name.replace("\\", "/"))
-    if path.is_absolute() or ".." in path.parts or (path.parts and ":" in path.parts[0]):
-        raise UserError(f"{archive}: member {name!r} has an absolute path or a '..' component; "
-                        "refusing to unpack the archive")
-
-
-def _unpack(archive, folder):
-    if not zipfile.is_zipfile(archive):
-        raise UserError(f"{archive}: not an SSP archive (not a zip file)")
-    try:
-        with zipfile.ZipFile(archive) as z:
-            names = z.namelist()
-            for name in names:
-                _check_member(archive, name)
-            if SSD_NAME not in names:
-                raise UserError(f"{archive}: the archive has no {SSD_NAME}")
-            z.extractall(folder)
-    except (zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError, RuntimeError, EOFError) as e:
-        raise UserError(f"{archive}: damaged or unsupported zip archive ({e})") from None
-
-
 @contextlib.contextmanager
-def open_ssp(path):
+def open_ssp(path, limits=None):
     """Open a system structure for reading; a context manager giving an :class:`SspPackage`.
 
     Parameters
     ----------
     path : str or os.PathLike
         An ``.ssp`` archive (unpacked into a temporary folder, removed on exit), a folder
-        holding ``SystemStructure.ssd``, or an ``.ssd`` file.
+        holding ``SystemStructure.ssd``, or an ``.ssd`` file.  Of an archive only the SSD
+        and the files it refers to are unpacked, when :meth:`SspPackage.resolve` is asked for them.
+    limits : wmr_cosim.archive.UnpackLimits, optional
+        Bounds on what unpacking the archive may write (default :data:`wmr_cosim.archive.DEFAULT_LIMITS`).
 
     Raises
     ------
     UserError
         One line naming the file and the problem: a missing file, not a zip archive, no
-        ``SystemStructure.ssd``, a member path leaving the archive, malformed XML, a schema
+        ``SystemStructure.ssd``, a member path leaving the archive, a special file, a member
+        beyond the unpack limits, malformed XML, a schema
         violation, a missing ``.ssv``, or a feature the orchestrator does not support.
     """
     path = Path(path)
@@ -433,15 +425,19 @@ def open_ssp(path):
         ssd_file = path / SSD_NAME
         if not ssd_file.is_file():
             raise UserError(f"{path}: the folder has no {SSD_NAME}")
-        yield _read(SspPackage(path, path, "folder"), ssd_file)
+        yield _read(SspPackage(path, path, "folder", limits=limits), ssd_file)
     elif not path.exists():
         raise UserError(f"{path}: no such file or folder")
     elif path.suffix.lower() == ".ssd":
-        yield _read(SspPackage(path, path.parent, "ssd"), path)
+        require_regular_file(path, "SSD")
+        yield _read(SspPackage(path, path.parent, "ssd", limits=limits), path)
     else:
-        with tempfile.TemporaryDirectory(prefix="wmr_ssp_") as folder:
-            _unpack(path, folder)
-            yield _read(SspPackage(path, folder, "archive"), Path(folder) / SSD_NAME)
+        with ZipArchive(path, limits=limits, kind="SSP archive") as archive, \
+                tempfile.TemporaryDirectory(prefix="wmr_ssp_") as folder:
+            if not archive.is_file(SSD_NAME):
+                raise UserError(f"{path}: the archive has no {SSD_NAME}")
+            package = SspPackage(path, folder, "archive", archive, limits)
+            yield _read(package, archive.extract(SSD_NAME, folder))
 
 
 def read_structure(path):
