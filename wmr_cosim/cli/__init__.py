@@ -2,7 +2,8 @@
 
 Exit status: 0 success; 1 internal fault (a bug: the traceback is printed);
 2 user error (bad file, flag or parameter: one line on stderr); 3 the simulation
-failed (a diverging loop, a component that stopped), also one line.
+failed (a diverging loop, a component that stopped), also one line; 128 + the signal
+number when stopped by a signal (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP).
 """
 
 import argparse
@@ -11,12 +12,13 @@ import traceback
 
 from ..core.errors import SimulationError, UserError
 
-__all__ = ["main", "build_parser", "add_command", "EXIT_OK", "EXIT_INTERNAL", "EXIT_USER", "EXIT_SIMULATION"]
+__all__ = ["main", "build_parser", "add_command", "EXIT_OK", "EXIT_INTERNAL", "EXIT_USER", "EXIT_SIMULATION", "EXIT_INTERRUPTED"]
 
 EXIT_OK = 0
 EXIT_INTERNAL = 1
 EXIT_USER = 2
 EXIT_SIMULATION = 3
+EXIT_INTERRUPTED = 130  # 128 + SIGINT; SIGTERM gives 143 and SIGHUP 129 (wmr_cosim.orchestrator.interrupt)
 
 # Subcommand modules, each with ``add_commands(subparsers)``.
 _COMMAND_MODULES = ("build", "run", "design")
@@ -67,9 +69,12 @@ def main(argv=None):
     except SimulationError as e:
         print(f"wmr-cosim {args.command}: simulation failed: {e}", file=sys.stderr)
         return EXIT_SIMULATION
-    except KeyboardInterrupt:
-        print(f"wmr-cosim {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as e:  # Ctrl-C, or a RunInterrupted (SIGINT, SIGTERM, SIGHUP): 128 + signal
+        where = f" at t = {e.time:g} s" if getattr(e, "time", None) is not None else ""
+        kept = "; the results so far are in results.partial.csv" if getattr(e, "partial", None) is not None else ""
+        print(f"wmr-cosim {args.command}: interrupted ({getattr(e, 'signal_name', 'SIGINT')}){where}{kept}",
+              file=sys.stderr)
+        return getattr(e, "exit_status", EXIT_INTERRUPTED)
     except BrokenPipeError:
         return EXIT_OK
     except Exception:

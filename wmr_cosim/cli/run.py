@@ -1,5 +1,6 @@
 """``wmr-cosim run``: co-simulate an SSP (by default the paper case) and write results and figures."""
 
+import signal
 import sys
 from pathlib import Path
 
@@ -82,6 +83,15 @@ class _Progress:
 
 
 def run(args):
+    from ..orchestrator.interrupt import StopSignals
+
+    # SIGINT, SIGTERM and SIGHUP stop a run at the next macro step and clean up like Ctrl-C.
+    with StopSignals((signal.SIGINT, signal.SIGTERM, signal.SIGHUP)) as stop:
+        return _run(args, stop)
+
+
+def _run(args, stop):
+    from ..orchestrator.interrupt import RunInterrupted
     from ..orchestrator.master import DEFAULT_BOUND
     from ..orchestrator.results import write_failure, write_results
     from ..orchestrator.simulate import simulate_ssp
@@ -109,10 +119,12 @@ def run(args):
         result = simulate_ssp(ssp, stop_time=args.stop_time, step_size=args.step, algorithm=args.algorithm,
                               order=order, overrides=args.overrides,
                               bound=args.bound if args.bound is not None else DEFAULT_BOUND,
-                              progress=progress, in_process=args.in_process, on_ready=on_ready, limits=limits)
-    except SimulationError as error:
+                              progress=progress, in_process=args.in_process, on_ready=on_ready, limits=limits,
+                              stop=stop)
+    except (SimulationError, RunInterrupted) as error:
         progress.close()
-        write_failure(error, out, ssp)
+        if getattr(error, "partial", None) is not None:  # interrupted before the run began: nothing to report
+            write_failure(error, out, ssp)
         raise
     progress.close()
     summary = write_results(result, out, ssp, in_process=args.in_process)

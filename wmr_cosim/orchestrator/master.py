@@ -24,12 +24,14 @@ naming the element, the variable and the time.
 
 import ctypes
 import math
+import signal
 import time as _time
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..core.errors import SimulationError, UserError
+from .interrupt import RunInterrupted
 from .slave import FMI_FATAL, FMI_WARNING, FmiCallFailed, FmiLog, FmuSlave
 
 __all__ = ["ALGORITHMS", "Execution", "RunResult", "DEFAULT_BOUND", "STEP_TOLERANCE"]
@@ -79,17 +81,26 @@ class Execution:
         Largest magnitude a signal may reach before the run counts as diverged.
     check_interval : int
         Macro steps between scans for non-finite or diverging signals.
+    stop : object with ``is_set()``, optional
+        A stop request (a :class:`threading.Event`, an :class:`~.interrupt.StopSignals`),
+        polled once per macro step: once set, :meth:`run` raises :class:`~.interrupt.RunInterrupted`
+        with the results so far.
     """
 
     def __init__(self, system, step_size, start_time, stop_time, algorithm, order, bound=DEFAULT_BOUND,
-                 check_interval=100):
+                 check_interval=100, stop=None):
         if algorithm not in ALGORITHMS:
             raise UserError(f"unknown algorithm '{algorithm}': use one of {', '.join(ALGORITHMS)}")
         if not (step_size > 0 and math.isfinite(step_size)):
             raise UserError(f"step size {step_size:g} s is not allowed: it must be > 0")
         span = stop_time - start_time
+        if not (math.isfinite(start_time) and math.isfinite(stop_time)):
+            raise UserError(f"start time {start_time:g} s and stop time {stop_time:g} s must be finite")
         n_steps = round(span / step_size)
-        if not span > 0 or abs(n_steps * step_size - span) > STEP_TOLERANCE * max(1.0, abs(span)):
+        if not n_steps >= 1:
+            raise UserError(f"stop time {stop_time:g} s is less than one step of {step_size:g} s after the start "
+                            f"time {start_time:g} s: nothing to simulate")
+        if abs(n_steps * step_size - span) > STEP_TOLERANCE * max(1.0, abs(span)):
             raise UserError(f"stop time {stop_time:g} s is not a whole number of steps of {step_size:g} s "
                             f"after the start time {start_time:g} s")
         if not bound > 0:
@@ -110,6 +121,7 @@ class Execution:
         self.order = list(order)
         self.bound = float(bound)
         self.check_interval = max(1, int(check_interval))
+        self.stop = stop
         self.log = FmiLog()
         self.slaves = {}
         self._checked = 0  # rows already scanned
@@ -214,6 +226,8 @@ class Execution:
             k_end = min(self.n_steps, k + self.check_interval)
             try:
                 loop(k, k_end)
+            except _Stopped as stopped:
+                raise self.interrupted(stopped.steps + 1) from None
             except _StepFailed as failure:
                 # Keep what this macro step produced before the failure: its cause may be among it.
                 rows = failure.k + 2
@@ -236,14 +250,22 @@ class Execution:
         self.wall_time_s = _time.perf_counter() - t_wall
         return self.result()
 
+    def interrupted(self, rows=None):
+        """The :class:`RunInterrupted` of a stop request, with the first ``rows`` of results (None: none)."""
+        signum = getattr(self.stop, "signum", None) or signal.SIGINT
+        if rows is None:
+            return RunInterrupted(signum)
+        return RunInterrupted(signum, float(self.times[rows - 1]), self.result(rows))
+
     def _loop_locals(self):
-        """What a stepping loop keeps in local variables: values, plan, t0, h, and the row copy."""
+        """What a stepping loop keeps in local variables: values, plan, t0, h, the row copy, the checks."""
         row = ctypes.sizeof(ctypes.c_double) * len(self.columns)
+        stopped = self.stop.is_set if self.stop is not None else _never
         return (self.values, self._plan, self.start_time, self.step_size, ctypes.memmove, row,
-                ctypes.addressof(self.values), self.data.ctypes.data, self._check)
+                ctypes.addressof(self.values), self.data.ctypes.data, self._check, stopped)
 
     def _gauss_seidel(self, k0, k1):
-        values, plan, t0, h, memmove, row, src, dst, check = self._loop_locals()
+        values, plan, t0, h, memmove, row, src, dst, check, stopped = self._loop_locals()
         for k in range(k0, k1):
             t = t0 + k * h
             for set_real, do_step, get_real, comp, in_vr, n_in, in_buf, gather, out_vr, n_out, out_ptr, slave in plan:
@@ -260,9 +282,11 @@ class Execution:
                 if status:
                     check(k, slave, "fmi2GetReal", status)
             memmove(dst + (k + 1) * row, src, row)
+            if stopped():
+                raise _Stopped(k + 1)
 
     def _jacobi(self, k0, k1):
-        values, plan, t0, h, memmove, row, src, dst, check = self._loop_locals()
+        values, plan, t0, h, memmove, row, src, dst, check, stopped = self._loop_locals()
         for k in range(k0, k1):
             t = t0 + k * h
             # Every element reads its inputs before any element steps: the previous step's outputs.
@@ -282,6 +306,8 @@ class Execution:
                 if status:
                     check(k, slave, "fmi2GetReal", status)
             memmove(dst + (k + 1) * row, src, row)
+            if stopped():
+                raise _Stopped(k + 1)
 
     @staticmethod
     def _check(k, slave, call, status):
@@ -347,6 +373,17 @@ class Execution:
     def close(self):
         for slave in self.slaves.values():
             slave.close()
+
+
+def _never():
+    return False
+
+
+class _Stopped(Exception):
+    """A stop request was seen after ``steps`` macro steps."""
+
+    def __init__(self, steps):
+        self.steps = steps
 
 
 class _StepFailed(Exception):

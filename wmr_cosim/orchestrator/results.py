@@ -83,11 +83,20 @@ def write_results(result, out_dir, source, in_process=False):
 
 
 def write_failure(error, out_dir, source):
-    """A failed run: ``failure.json`` with the reason, and the rows up to the failure in
-    ``results.partial.csv``.  ``results.csv`` and ``summary.json`` are left as they were:
-    a failed run is never reported as a result."""
+    """A failed or interrupted run: ``failure.json`` with the reason, and the rows up to the
+    failure in ``results.partial.csv``.  ``results.csv`` and ``summary.json`` are left as they
+    were: a run that did not finish is never reported as a result.
+
+    ``error`` is a SimulationError (``"status": "failed"``) or a RunInterrupted
+    (``"status": "interrupted"``, with the signal and the time the run reached)."""
     partial = getattr(error, "partial", None)
-    report = {"status": "failed", "source": str(source), "error": str(error)}
+    if isinstance(error, KeyboardInterrupt):
+        signal_name = getattr(error, "signal_name", "SIGINT")
+        report = {"status": "interrupted", "source": str(source), "signal": signal_name,
+                  "time": getattr(error, "time", None)}
+    else:
+        report = {"status": "failed", "source": str(source), "error": str(error)}
+    (out_dir / PARTIAL).unlink(missing_ok=True)  # the partial results of an earlier run are not these
     if partial is not None and len(partial.times):
         _write_csv(out_dir / PARTIAL, partial)
         report["last_time"] = float(partial.times[-1])

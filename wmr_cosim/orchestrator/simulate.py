@@ -4,6 +4,7 @@ from dataclasses import dataclass
 
 from ..core.errors import UserError
 from ..ssp.ssd import open_ssp
+from .interrupt import StopSignals, deferring
 from .master import ALGORITHMS, DEFAULT_BOUND, Execution
 from .system import derive_order, load_system
 
@@ -41,7 +42,7 @@ def resolve_settings(system, stop_time=None, step_size=None, algorithm=None, ord
 
 
 def simulate_ssp(ssp, stop_time=None, step_size=None, algorithm=None, order=None, overrides=(),
-                 bound=DEFAULT_BOUND, progress=None, in_process=False, on_ready=None, limits=None):
+                 bound=DEFAULT_BOUND, progress=None, in_process=False, on_ready=None, limits=None, stop=None):
     """Co-simulate the system in ``ssp`` (an .ssp archive, a folder or an .ssd file).
 
     Parameters
@@ -64,11 +65,27 @@ def simulate_ssp(ssp, stop_time=None, step_size=None, algorithm=None, order=None
         Called as ``on_ready(system, settings)`` once everything is checked, before the run.
     limits : wmr_cosim.archive.UnpackLimits, optional
         Bounds on unpacking the SSP archive and its FMUs (default ``wmr_cosim.archive.DEFAULT_LIMITS``).
+    stop : threading.Event or StopSignals, optional
+        Once set, the run stops at the next macro step.  Default: in the main thread, Ctrl-C
+        (SIGINT) does that (see :mod:`.interrupt`).
+
+    Raises
+    ------
+    UserError
+        Bad input, before anything runs.
+    SimulationError
+        The run failed; its ``partial`` attribute holds the rows computed so far.
+    RunInterrupted
+        The run was stopped (a KeyboardInterrupt); ``partial`` and ``time`` say how far it got.
 
     Returns
     -------
     RunResult
     """
+    if stop is None:
+        with StopSignals() as stop:
+            return simulate_ssp(ssp, stop_time, step_size, algorithm, order, overrides, bound, progress, in_process,
+                                on_ready, limits, stop)
     with open_ssp(ssp, limits) as package:
         system = load_system(package)
         for assignment in overrides:
@@ -82,13 +99,19 @@ def simulate_ssp(ssp, stop_time=None, step_size=None, algorithm=None, order=None
             return simulate_in_process(system, settings.step_size, settings.start_time, settings.stop_time,
                                        settings.algorithm)
         execution = Execution(system, settings.step_size, settings.start_time, settings.stop_time,
-                              settings.algorithm, settings.order, bound=bound)
+                              settings.algorithm, settings.order, bound=bound, stop=stop)
         if on_ready:
             on_ready(system, settings)
-        try:
-            execution.setup()
-            execution.initialize()
-            report = None if progress is None else (lambda k: progress(k, execution.n_steps))
-            return execution.run(report)
-        finally:
-            execution.close()
+        with deferring(stop):  # FMUs run in here: a signal only asks the run to stop
+            try:
+                execution.setup()
+                execution.initialize()
+                if stop.is_set():
+                    raise execution.interrupted(1)
+                report = None if progress is None else (lambda k: progress(k, execution.n_steps))
+                result = execution.run(report)
+            finally:
+                execution.close()
+        if stop.is_set():
+            raise execution.interrupted(len(result.times))
+        return result
