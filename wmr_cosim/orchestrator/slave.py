@@ -99,7 +99,8 @@ class FmiLog:
         self._id = next(_LOG_IDS)
         _LOGS[self._id] = self
         self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = _process_logger()
+        with _LOAD_LOCK:
+            self.callbacks.logger = _process_logger()
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self.callbacks.componentEnvironment = self._id

@@ -21,6 +21,7 @@ import fmpy
 from fmpy import read_model_description
 
 from ..core.errors import UserError
+from ..ssp import schema
 from .slave import extracted_fmu
 
 __all__ = ["Element", "Link", "LoadedSystem", "load_system", "derive_order", "parse_value", "SETTABLE"]
@@ -153,7 +154,8 @@ def _model_description(path, cache, package):
             else str(path)
         folder = Path(extracted_fmu(path, package.limits, label))  # bounded, before anything reads it
         try:
-            md = read_model_description(str(path), validate=True)
+            with schema.LOCK:  # it compiles the FMI schema
+                md = read_model_description(str(path), validate=True)
         except Exception as e:
             first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise UserError(f"{path.name}: not a valid FMU: {first}") from None

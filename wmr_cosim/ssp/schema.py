@@ -14,6 +14,7 @@ whole document, and keeps the line numbers of the enclosing document.
 
 import functools
 import os
+import threading
 
 from lxml import etree
 
@@ -22,12 +23,18 @@ from ..core.errors import UserError
 __all__ = [
     "SSD_SCHEMA",
     "SSV_SCHEMA",
+    "LOCK",
     "schema_dir",
     "schema",
     "errors",
     "check",
     "parse",
 ]
+
+#: Held while an XML Schema is compiled or validates: libxml2's schema compiler is not safe to run
+#: in two threads at once, and a validator keeps its errors in itself (fmpy's model description
+#: reader compiles the FMI schema on every call: hold this around it too).
+LOCK = threading.RLock()
 
 SSD_SCHEMA = "SystemStructureDescription.xsd"
 SSV_SCHEMA = "SystemStructureParameterValues.xsd"
@@ -57,10 +64,11 @@ def errors(document, name):
     list of (int, str)
         ``(line, message)`` of each violation, in document order; empty when valid.
     """
-    validator = schema(name)
-    if validator.validate(document):
-        return []
-    return [(entry.line, " ".join(entry.message.split())) for entry in validator.error_log]
+    with LOCK:
+        validator = schema(name)
+        if validator.validate(document):
+            return []
+        return [(entry.line, " ".join(entry.message.split())) for entry in validator.error_log]
 
 
 def check(document, name, where, error=UserError):
