@@ -90,7 +90,7 @@ def test_a_diverging_run_exits_3_with_one_line_and_no_result(paper_run, tmp_path
 @pytest.mark.parametrize("args, message", [
     (["run", "missing.ssp", "--out", "{tmp}"], "missing.ssp"),
     (["run", "--out", "{tmp}", "--bogus"], "unrecognized arguments: --bogus"),
-    (["run", "--out", "{tmp}", "--step", "abc"], "invalid float value: 'abc'"),
+    (["run", "--out", "{tmp}", "--step", "abc"], "'abc' is not a finite number"),
     (["run", "--out", "{tmp}", "--algorithm", "euler"], "invalid choice: 'euler'"),
     (["run", "{ssp}", "--out", "{tmp}", "--set", "planner.speed=-1"], "speed = -1 is not allowed: it must be > 0"),
     (["run", "{ssp}", "--out", "{tmp}", "--order", "plant,planner"], "must name every element once"),

@@ -61,7 +61,7 @@ def test_tune_json_is_one_object_with_the_keys(capsys):
     (["--h", "-0.1"], ["h = -0.1", "> 0"]),
     (["--b-e", "0"], ["B_e = 0", "> 0"]),
     (["--m", "1.3"], ["m, n, p = 1.3, 1.2, 1.4"]),
-    (["--beta", "four"], ["--beta", "invalid float value"]),
+    (["--beta", "four"], ["--beta", "'four' is not a finite number"]),
 ])
 def test_tune_refuses_bad_values_on_one_line(capsys, change, fragments):
     argv = list(PAPER_TUNE)

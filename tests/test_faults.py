@@ -266,3 +266,108 @@ def test_duplicate_members_are_refused(tmp_path):
         z.writestr("a", b"2")
     with pytest.raises(UserError, match=re.escape("member 'a' appears twice")):
         safe_unpack(tmp_path / "dup.zip", tmp_path / "x")
+
+
+# -- refused before the simulation: times, output folder, values -------------------------------
+
+
+def ssd_edit(change):
+    return replacing("SystemStructure.ssd", lambda d: change(d.decode()).encode())
+
+
+RUN_CASES = [
+    ("stop time NaN", ["--stop-time", "nan"], ["--stop-time", "'nan' is not a finite number"]),
+    ("stop time inf", ["--stop-time", "inf"], ["--stop-time", "'inf' is not a finite number"]),
+    ("stop time with underscores", ["--stop-time", "1_0"], ["--stop-time", "'1_0'"]),
+    ("stop time below one step", ["--stop-time", "1e-9"], ["stop time 1e-09 s is less than one step of 0.1 s"]),
+    ("stop time 0.04", ["--stop-time", "0.04"], ["less than one step"]),
+    ("stop time not whole steps", ["--stop-time", "1.05"], ["stop time 1.05 s is not a whole number of steps"]),
+    ("negative stop time", ["--stop-time", "-5"], ["stop time -5 s is less than one step"]),
+    ("step NaN", ["--step", "nan"], ["--step", "not a finite number"]),
+    ("step zero", ["--step", "0"], ["step size 0 s is not allowed"]),
+    ("bound inf", ["--bound", "inf"], ["--bound", "not a finite number"]),
+    ("bound zero", ["--bound", "0"], ["bound 0 is not allowed"]),
+    ("integer wraps to 1", ["--set", "pifc_v.mode=4294967297"], ["pifc_v.mode=4294967297", "-2147483648..2147483647"]),
+    ("integer wraps to 0", ["--set", "planner.n_obstacles=4294967296"], ["n_obstacles", "-2147483648..2147483647"]),
+    ("integer 2**31", ["--set", "pifc_v.mode=2147483648"], ["pifc_v.mode", "2147483647"]),
+    ("integer with underscore", ["--set", "pifc_v.mode=0_1"], ["bad value '0_1' for mode"]),
+    ("integer in Arabic-Indic digits", ["--set", "pifc_v.mode=\u0661"], ["for mode"]),
+    ("integer as a float", ["--set", "pifc_v.mode=1.0"], ["bad value '1.0' for mode"]),
+    ("real with underscores", ["--set", "planner.speed=0_02"], ["bad value '0_02' for speed"]),
+    ("real infinity", ["--set", "planner.speed=infinity"], ["bad value 'infinity' for speed"]),
+    ("real NaN", ["--set", "planner.speed=nan"], ["bad value 'nan' for speed"]),
+    ("real hexadecimal", ["--set", "planner.speed=0x1p-4"], ["bad value '0x1p-4' for speed"]),
+    ("unknown element", ["--set", "planer.speed=1"], ["unknown element 'planer'", "did you mean 'planner'"]),
+    ("unknown parameter", ["--set", "planner.sped=1"], ["no parameter 'sped'"]),
+    ("an output is no parameter", ["--set", "plant.x=1"], ["plant.x is a output"]),
+    ("no equals sign", ["--set", "planner.speed"], ["expected element.parameter=value"]),
+]
+
+
+@pytest.mark.parametrize("args, culprits", [c[1:] for c in RUN_CASES], ids=[c[0] for c in RUN_CASES])
+def test_bad_run_settings_are_refused_before_the_run(paper_ssp, out, capsys, args, culprits):
+    assert_refused(capsys, out, ["run", paper_ssp, "--out", out, "--no-plots", *args], 2, *culprits)
+
+
+SSD_CASES = [
+    ("stopTime INF", lambda t: re.sub(r'stopTime="[^"]*"', 'stopTime="INF"', t), ["stopTime INF is not a finite number"]),
+    ("stopTime NaN", lambda t: re.sub(r'stopTime="[^"]*"', 'stopTime="NaN"', t), ["stopTime NaN is not a finite number"]),
+    ("startTime -INF", lambda t: re.sub(r'startTime="[^"]*"', 'startTime="-INF"', t), ["startTime -INF"]),
+    ("stopTime 1e-9", lambda t: re.sub(r'stopTime="[^"]*"', 'stopTime="1e-9"', t), ["less than one step"]),
+]
+
+
+@pytest.mark.parametrize("change, culprits", [c[1:] for c in SSD_CASES], ids=[c[0] for c in SSD_CASES])
+def test_bad_default_experiments_are_refused(paper_ssp, tmp_path, out, capsys, change, culprits):
+    ssp = rewrite_zip(paper_ssp, tmp_path / "bad.ssp", ssd_edit(change))
+    assert_refused(capsys, out, ["run", ssp, "--out", out, "--no-plots"], 2, *culprits)
+
+
+def test_output_folders_that_cannot_hold_results_are_refused_first(paper_ssp, tmp_path, out, capsys):
+    assert_refused(capsys, out, ["run", paper_ssp, "--out", "/proc/self", "--stop-time", 1], 2, "/proc/self")
+    assert_refused(capsys, out, ["run", paper_ssp, "--out", tmp_path / ("x" * 300), "--stop-time", 1], 2,
+                   "xxxx", "cannot create the folder")
+    assert_refused(capsys, out, ["run", paper_ssp, "--out", "", "--stop-time", 1], 2, "--out", "empty")
+    folder = tmp_path / "taken"
+    (folder / "results.csv").mkdir(parents=True)
+    assert_refused(capsys, out, ["run", paper_ssp, "--out", folder, "--stop-time", 1, "--no-plots"], 2,
+                   "results.csv exists and is not a regular file")
+    (tmp_path / "plots" / "fig8_trajectory.png").mkdir(parents=True)
+    assert_refused(capsys, out, ["run", paper_ssp, "--out", tmp_path / "plots", "--stop-time", 1], 2,
+                   "fig8_trajectory.png")
+    if os.geteuid() != 0:  # root writes anywhere
+        locked = tmp_path / "locked"
+        locked.mkdir(mode=0o500)
+        assert_refused(capsys, out, ["run", paper_ssp, "--out", locked, "--stop-time", 1], 2, "cannot write files")
+
+
+TUNE = ["--beta", "4", "--t-sigma", "1", "--k-p", "1", "--h", "0.1", "--b-e", "0.3"]
+
+
+def with_(args, **changes):
+    args = list(args)
+    for flag, value in changes.items():
+        args[args.index("--" + flag.replace("_", "-")) + 1] = value
+    return args
+
+
+DESIGN_CASES = [
+    ("tune tiny T_sigma", ["tune", *with_(TUNE, t_sigma="1e-300")], ["T_sigma = 1e-300", "division by zero"]),
+    ("tune huge T_sigma tiny k_p", ["tune", *with_(TUNE, t_sigma="1e300", k_p="1e-300")], ["T_sigma = 1e+300",
+                                                                                            "k_p = 1e-300"]),
+    ("tune huge B_e", ["tune", *with_(TUNE, b_e="1e308", k_p="1e-10")], ["B_du = inf", "must be a finite number"]),
+    ("tune beta NaN", ["tune", *with_(TUNE, beta="nan")], ["--beta", "not a finite number"]),
+    ("tune underscores", ["tune", *with_(TUNE, h="0_1")], ["--h", "'0_1'"]),
+    ("sensitivity tiny T_sigma", ["sensitivity", "--param", "k_p", "--input", "reference", "--t-sigma", "1e-300",
+                                  "--out", "{out}"], ["T_sigma = 1e-300"]),
+    ("sensitivity huge T_sigma", ["sensitivity", "--param", "T_sigma", "--input", "disturbance", "--t-sigma",
+                                  "1e300", "--out", "{out}"], ["T_sigma = 1e+300"]),
+    ("design tiny band", ["design", "--out", "{out}", "--band", "1e-300", "--points", "3"], ["band = 1e-300", "1e-06 <= band"]),
+    ("design points beyond 32 bits", ["design", "--out", "{out}", "--points", "4294967297"], ["--points"]),
+]
+
+
+@pytest.mark.parametrize("args, culprits", [c[1:] for c in DESIGN_CASES], ids=[c[0] for c in DESIGN_CASES])
+def test_design_tools_at_extreme_values_name_the_parameter(out, capsys, args, culprits):
+    args = [a.format(out=out) for a in args]
+    assert_refused(capsys, out, args, 2, *culprits)

@@ -87,15 +87,38 @@ def write_json(path, data):
         f.write("\n")
 
 
-def ensure_output_dir(path):
-    """Create the output folder ``path`` (and parents); raise UserError if that is impossible."""
+def ensure_output_dir(path, files=()):
+    """Create the output folder ``path`` (and parents) and make sure it can take ``files``.
+
+    Checked before anything runs, so that a long run is not lost at its end: the folder can
+    be created, a file can be written in it (under a name as long as the temporary names of
+    :func:`atomic_write`), and none of ``files`` exists as anything but a regular file.
+
+    Raises
+    ------
+    UserError
+        Naming the folder (or the file) and why.
+    """
     from .core.errors import UserError
 
+    if str(path) == "":
+        raise UserError("--out: the output folder name is empty")
     path = Path(path)
-    if path.exists() and not path.is_dir():
-        raise UserError(f"--out {path}: exists and is not a folder")
     try:
+        if path.exists() and not path.is_dir():
+            raise UserError(f"--out {path}: exists and is not a folder")
         path.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise UserError(f"--out {path}: cannot create the folder ({e.strerror})") from None
+    for name in files:
+        target = path / name
+        if (target.exists() or target.is_symlink()) and not target.is_file():
+            raise UserError(f"--out {path}: {name} exists and is not a regular file, so it cannot be replaced")
+    longest = max(files, key=len, default="results.partial.csv")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f".{longest}.{os.getpid()}.", suffix=".part", dir=path)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        raise UserError(f"--out {path}: cannot write files in the folder ({e.strerror})") from None
     return path

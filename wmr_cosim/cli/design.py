@@ -8,6 +8,7 @@ import json
 import textwrap
 
 from . import add_command
+from ..numerals import count, finite_number
 
 __all__ = ["add_commands"]
 
@@ -42,19 +43,19 @@ def _add_tune(subparsers):
         "  -> K_P 0.49375, K_I 0.0125, lambda 0.0253165, B_de 0.00759494, B_du 0.00375\n"
         "     (the paper prints 0.4938, 0.0125, 0.0253, 0.0076, 0.0037)",
     )
-    p.add_argument("--beta", type=float, required=True, metavar="B",
+    p.add_argument("--beta", type=finite_number, required=True, metavar="B",
                    help="ESO design parameter, 1 < B < 20 (the range of the Fig. 5 diagrams; step 2)")
-    p.add_argument("--t-sigma", type=float, required=True, metavar="T",
+    p.add_argument("--t-sigma", type=finite_number, required=True, metavar="T",
                    help="plant time constant T_sigma of (2), in s, > 0")
-    p.add_argument("--k-p", type=float, required=True, metavar="K", help="plant gain k_p of (2), > 0")
-    p.add_argument("--h", type=float, required=True, metavar="H",
+    p.add_argument("--k-p", type=finite_number, required=True, metavar="K", help="plant gain k_p of (2), > 0")
+    p.add_argument("--h", type=finite_number, required=True, metavar="H",
                    help="sampling period, in s, 0 < H < 2 T_c = 2 B T (step 5)")
-    p.add_argument("--b-e", type=float, required=True, metavar="BE",
+    p.add_argument("--b-e", type=finite_number, required=True, metavar="BE",
                    help="scale B_e of the input e of the fuzzy block, > 0, in the unit of e (step 7)")
-    p.add_argument("--m", type=float, default=0.8, metavar="M",
+    p.add_argument("--m", type=finite_number, default=0.8, metavar="M",
                    help="singleton position m, 0 < m < n < p < 2 (default 0.8, as in section IV)")
-    p.add_argument("--n", type=float, default=1.2, metavar="N", help="singleton position n (default 1.2)")
-    p.add_argument("--p", type=float, default=1.4, metavar="P", help="singleton position p (default 1.4)")
+    p.add_argument("--n", type=finite_number, default=1.2, metavar="N", help="singleton position n (default 1.2)")
+    p.add_argument("--p", type=finite_number, default=1.4, metavar="P", help="singleton position p (default 1.4)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (keys k_c, T_c, K_P, K_I, lambda, B_de, B_du, singletons) "
                         "instead of the table")
@@ -90,27 +91,29 @@ def _add_design(subparsers):
         "  wmr-cosim design --out out/d16 --filter 16        # starts at beta = 2.65: (16) needs beta > 2.618",
     )
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
-    p.add_argument("--beta-min", type=float, default=None, metavar="B",
+    p.add_argument("--beta-min", type=finite_number, default=None, metavar="B",
                    help="first beta, > 1 (default 1.05; with --filter 16 default 2.65, and a value <= 2.618 "
                         "is refused since (16) exists only for beta > 2.618)")
-    p.add_argument("--beta-max", type=float, default=20.0, metavar="B",
+    p.add_argument("--beta-max", type=finite_number, default=20.0, metavar="B",
                    help="last beta, <= 20 where the diagrams stop (default 20)")
-    p.add_argument("--points", type=int, default=200, metavar="N",
+    p.add_argument("--points", type=count, default=200, metavar="N",
                    help="number of beta values, geometric spacing, 2..10000 (default 200)")
     p.add_argument("--filter", choices=("none", "15", "16"), default="none",
                    help="reference filter before the loop: none, (15) 1/(1 + beta T s), or (16) (default none)")
-    p.add_argument("--band", type=float, default=0.02, metavar="F",
+    p.add_argument("--band", type=finite_number, default=0.02, metavar="F",
                    help="settling band, relative to the final value, 0 < F < 1 (default 0.02, i.e. +-2 %%)")
 
 
 def _design(args):
+    from ..design.guard import extreme_values
     from ..design.fig5 import BETA_MIN_DEFAULT_16, beta_grid, design_diagrams, write_design
 
     betas = beta_grid(args.beta_min, args.beta_max, args.points, args.filter)
     if args.filter == "16" and args.beta_min is None:
         print(f"note: with reference filter (16) the grid starts at beta = {BETA_MIN_DEFAULT_16:g} "
               "((16) exists only for beta > 2.618)")
-    diagrams = design_diagrams(betas, args.filter, args.band)
+    with extreme_values(beta_min=betas[0], beta_max=betas[-1], band=args.band):
+        diagrams = design_diagrams(betas, args.filter, args.band)
     csv_path, png_path = write_design(args.out, diagrams)
     print(f"beta from {betas[0]:g} to {betas[-1]:g}, {len(betas)} points, reference filter {args.filter}, "
           f"band +-{100 * args.band:g} %")
@@ -146,15 +149,15 @@ def _add_sensitivity(subparsers):
                    help="the plant parameter alpha of the sensitivity functions")
     p.add_argument("--input", choices=("reference", "disturbance"), required=True,
                    help="unit step of the reference r (d = 0) or of the disturbance d (r = 0)")
-    p.add_argument("--beta", type=float, default=4.0, metavar="B", help="ESO design parameter, 1 < B < 20 (default 4)")
-    p.add_argument("--t-sigma", type=float, default=1.0, metavar="T",
+    p.add_argument("--beta", type=finite_number, default=4.0, metavar="B", help="ESO design parameter, 1 < B < 20 (default 4)")
+    p.add_argument("--t-sigma", type=finite_number, default=1.0, metavar="T",
                    help="nominal plant time constant T_sigma0, in s, > 0 (default 1)")
-    p.add_argument("--k-p", type=float, default=1.0, metavar="K", help="nominal plant gain k_p0, > 0 (default 1)")
-    p.add_argument("--stop-time", type=float, default=None, metavar="S",
+    p.add_argument("--k-p", type=finite_number, default=1.0, metavar="K", help="nominal plant gain k_p0, > 0 (default 1)")
+    p.add_argument("--stop-time", type=finite_number, default=None, metavar="S",
                    help="end of the response, in s (default 10 B T, i.e. 40 s for the defaults)")
-    p.add_argument("--points", type=int, default=2001, metavar="N",
+    p.add_argument("--points", type=count, default=2001, metavar="N",
                    help="number of time points from 0 to the stop time, 2..1000000 (default 2001)")
-    p.add_argument("--delta", type=float, default=None, metavar="D",
+    p.add_argument("--delta", type=finite_number, default=None, metavar="D",
                    help="relative change of alpha for the first-order prediction, > -1 (0.2 is +20 %%); "
                         "adds y_predicted and y_perturbed and prints the largest prediction error")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
@@ -163,10 +166,13 @@ def _add_sensitivity(subparsers):
 def _sensitivity(args):
     import numpy as np
 
+    from ..design.guard import extreme_values
     from ..design.sensitivity import NominalLoop, sensitivity_response, write_sensitivity
 
-    loop = NominalLoop(args.beta, args.t_sigma, args.k_p)
-    r = sensitivity_response(loop, args.param, args.input, args.stop_time, args.points, args.delta)
+    with extreme_values(beta=args.beta, T_sigma=args.t_sigma, k_p=args.k_p, stop_time=args.stop_time,
+                        delta=args.delta):
+        loop = NominalLoop(args.beta, args.t_sigma, args.k_p)
+        r = sensitivity_response(loop, args.param, args.input, args.stop_time, args.points, args.delta)
     csv_path, png_path = write_sensitivity(args.out, r)
     i = int(np.argmax(np.abs(r.sigma)))
     print(f"{args.input} step, alpha = {args.param} (nominal {loop.nominal(args.param):g}), "

@@ -8,6 +8,7 @@ from . import add_command
 from ..archive import parse_limits
 from ..core.errors import SimulationError
 from ..fileio import ensure_output_dir
+from ..numerals import finite_number
 
 __all__ = ["add_commands"]
 
@@ -25,8 +26,8 @@ def add_commands(subparsers):
     p.add_argument("ssp", nargs="?", metavar="SSP", help="an .ssp archive, a folder with SystemStructure.ssd, "
                    "or an .ssd file (default: the paper case)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
-    p.add_argument("--stop-time", type=float, metavar="T", help="stop time in s (default: the SSP's DefaultExperiment)")
-    p.add_argument("--step", type=float, metavar="H", help="communication step in s (default: the SSP's master "
+    p.add_argument("--stop-time", type=finite_number, metavar="T", help="stop time in s (default: the SSP's DefaultExperiment)")
+    p.add_argument("--step", type=finite_number, metavar="H", help="communication step in s (default: the SSP's master "
                    "annotation, else the sampling period h of the sampled elements)")
     p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"),
                    help="master algorithm (default: the SSP's, else gauss-seidel)")
@@ -34,7 +35,7 @@ def add_commands(subparsers):
                    "(default: derived from the connections: planner, controllers, then plant)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="ELEMENT.PARAMETER=VALUE",
                    help="override a parameter (or an input's start value) after the SSP's bindings; repeatable")
-    p.add_argument("--bound", type=float, default=None, metavar="B",
+    p.add_argument("--bound", type=finite_number, default=None, metavar="B",
                    help="stop the run as diverged when a signal's magnitude exceeds B (default 1e6)")
     p.add_argument("--unpack-limits", metavar="member=SIZE,total=SIZE,ratio=R",
                    help="bounds on unpacking the SSP archive and each FMU: size of one member, of all members "
@@ -93,11 +94,12 @@ def run(args):
 def _run(args, stop):
     from ..orchestrator.interrupt import RunInterrupted
     from ..orchestrator.master import DEFAULT_BOUND
-    from ..orchestrator.results import write_failure, write_results
+    from ..orchestrator.results import FAILURE, PARTIAL, RESULTS, SUMMARY, write_failure, write_results
     from ..orchestrator.simulate import simulate_ssp
 
     limits = parse_limits(args.unpack_limits) if args.unpack_limits is not None else None
-    out = ensure_output_dir(args.out)
+    figures = () if args.no_plots else __import__("wmr_cosim.orchestrator.plots", fromlist=["FIGURES"]).FIGURES.values()
+    out = ensure_output_dir(args.out, (RESULTS, SUMMARY, FAILURE, PARTIAL, *figures))
     quiet = args.quiet
     ssp = Path(args.ssp) if args.ssp else _paper_case(out, quiet)
     order = [s.strip() for s in args.order.split(",")] if args.order else None

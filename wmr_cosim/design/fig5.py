@@ -77,11 +77,15 @@ PerformanceIndices.__doc__ = (
 )
 
 
+MIN_BAND = 1e-6  # a narrower band is lost in the round-off of the step responses: the solvers never settle
+
+
 def require_band(band):
-    """Return ``float(band)``; raise unless ``0 < band < 1`` (0.02 is 2 %)."""
+    """Return ``float(band)``; raise unless ``1e-6 <= band < 1`` (0.02 is 2 %)."""
     band = require_finite("band", band)
-    if not 0.0 < band < 1.0:
-        raise ParameterError(f"band = {band:g} is not allowed: it must satisfy 0 < band < 1 (0.02 is +-2 %)")
+    if not MIN_BAND <= band < 1.0:
+        raise ParameterError(f"band = {band:g} is not allowed: it must satisfy {MIN_BAND:g} <= band < 1 "
+                             "(0.02 is +-2 %)")
     return band
 
 

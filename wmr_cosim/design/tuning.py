@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 from ..core.eso_tuning import PIFCTuning, pifc_tuning
 from ..core.fuzzy import OUTPUT_TERMS, FuzzyBlockParameters
+from .guard import extreme_values, require_finite_results
 from .loops import require_design_beta
 
 __all__ = ["PAPER_M", "PAPER_N", "PAPER_P", "DevelopmentSteps", "development_steps"]
@@ -103,7 +104,8 @@ def development_steps(beta, T_sigma, k_p, h, B_e, m=PAPER_M, n=PAPER_N, p=PAPER_
     Raises
     ------
     ParameterError
-        With one message naming the parameter and its allowed range.
+        With one message naming the parameter and its allowed range, or the parameters at
+        which the computation overflows or divides by zero.
 
     Examples
     --------
@@ -112,6 +114,10 @@ def development_steps(beta, T_sigma, k_p, h, B_e, m=PAPER_M, n=PAPER_N, p=PAPER_
     (0.4938, 0.0253, 0.00375)
     """
     beta = require_design_beta(beta)
-    tuning = pifc_tuning(beta, T_sigma, k_p, h, B_e)
-    fuzzy = FuzzyBlockParameters(B_e=B_e, B_de=tuning.B_de, B_du=tuning.B_du, m=m, n=n, p=p)
+    inputs = {"beta": beta, "T_sigma": T_sigma, "k_p": k_p, "h": h, "B_e": B_e}
+    with extreme_values(**inputs):
+        tuning = pifc_tuning(beta, T_sigma, k_p, h, B_e)
+        fuzzy = FuzzyBlockParameters(B_e=B_e, B_de=tuning.B_de, B_du=tuning.B_du, m=m, n=n, p=p)
+    require_finite_results(inputs, **{key: getattr(tuning, attr) for key, attr, _ in _ROWS},
+                           **{"p B_du": fuzzy.singletons()[-1]})
     return DevelopmentSteps(float(beta), float(T_sigma), float(k_p), float(h), float(B_e), fuzzy, tuning)

@@ -1,5 +1,7 @@
 """Running an SSP: settings from the command line, the SSP, or the FMUs, then the master."""
 
+import math
+import threading
 from dataclasses import dataclass
 
 from ..core.errors import UserError
@@ -9,6 +11,8 @@ from .master import ALGORITHMS, DEFAULT_BOUND, Execution
 from .system import derive_order, load_system
 
 __all__ = ["RunSettings", "resolve_settings", "simulate_ssp"]
+
+_FMU_RUNS = threading.Lock()
 
 
 @dataclass
@@ -33,6 +37,14 @@ def resolve_settings(system, stop_time=None, step_size=None, algorithm=None, ord
         if len(periods) != 1:
             raise UserError("no step size: the SSP gives none; give --step")
         step = periods.pop()
+    for name, value in (("start time", start), ("stop time", stop), ("step size", step)):
+        if not math.isfinite(value):
+            raise UserError(f"{name} {value:g} s is not allowed: it must be a finite number")
+    if not step > 0:
+        raise UserError(f"step size {step:g} s is not allowed: it must be > 0")
+    if not round((stop - start) / step) >= 1:
+        raise UserError(f"stop time {stop:g} s is less than one step of {step:g} s after the start time {start:g} s: "
+                        "nothing to simulate")
     algorithm = algorithm or structure.master.algorithm or "gauss-seidel"
     if algorithm not in ALGORITHMS:
         raise UserError(f"unknown algorithm '{algorithm}': use one of {', '.join(ALGORITHMS)}")
@@ -102,7 +114,9 @@ def simulate_ssp(ssp, stop_time=None, step_size=None, algorithm=None, order=None
                               settings.algorithm, settings.order, bound=bound, stop=stop)
         if on_ready:
             on_ready(system, settings)
-        with deferring(stop):  # FMUs run in here: a signal only asks the run to stop
+        # FMUs run in here: a signal only asks the run to stop, and one run at a time instantiates,
+        # steps and frees FMUs (runs in threads side by side corrupted the heap now and then).
+        with _FMU_RUNS, deferring(stop):
             try:
                 execution.setup()
                 execution.initialize()

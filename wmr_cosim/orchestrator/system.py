@@ -13,7 +13,6 @@ The Gauss-Seidel order is derived from the connections (:func:`derive_order`).
 """
 
 import difflib
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,6 +20,7 @@ import fmpy
 from fmpy import read_model_description
 
 from ..core.errors import UserError
+from ..numerals import INT32, parse_integer, parse_real
 from ..ssp import schema
 from .slave import extracted_fmu
 
@@ -114,12 +114,9 @@ def parse_value(var, text, context):
     """Convert the text ``text`` to the type of FMU variable ``var``; UserError if it does not fit."""
     try:
         if var.type == "Real":
-            value = float(text)
-            if not math.isfinite(value):
-                raise ValueError
-            return value
+            return parse_real(text)
         if var.type in ("Integer", "Enumeration"):
-            return int(text, 10)
+            return parse_integer(text)  # fmi2Integer is 32 bits: a larger value would wrap
         if var.type == "Boolean":
             lowered = text.lower()
             if lowered in ("true", "1"):
@@ -129,7 +126,8 @@ def parse_value(var, text, context):
             raise ValueError
         return text
     except ValueError:
-        expected = {"Real": "a finite number", "Integer": "an integer", "Enumeration": "an integer",
+        integer = f"an integer in {INT32[0]}..{INT32[1]}"
+        expected = {"Real": "a finite number", "Integer": integer, "Enumeration": integer,
                     "Boolean": "true or false"}.get(var.type, "a value")
         raise UserError(f"{context}: bad value '{text}' for {var.name}: expected {expected}") from None
 

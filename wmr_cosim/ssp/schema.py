@@ -47,13 +47,20 @@ def schema_dir():
     return os.path.join(os.path.dirname(fmpy.ssp.__file__), "schema")
 
 
-@functools.lru_cache(maxsize=None)
+_COMPILED = threading.local()
+
+
 def schema(name):
     """The compiled :class:`lxml.etree.XMLSchema` of ``name`` (:data:`SSD_SCHEMA` or :data:`SSV_SCHEMA`).
 
-    Compiled on first use and kept for the life of the process.
+    Compiled on first use in each thread and kept for the life of the thread: lxml gives every
+    thread its own libxml2 name dictionary, and a schema compiled in one thread that validates
+    documents of another corrupts the heap (the process aborts at exit).
     """
-    return etree.XMLSchema(etree.parse(os.path.join(schema_dir(), name)))
+    compiled = _COMPILED.__dict__.setdefault("schemas", {})
+    if name not in compiled:
+        compiled[name] = etree.XMLSchema(etree.parse(os.path.join(schema_dir(), name)))
+    return compiled[name]
 
 
 def errors(document, name):

@@ -330,6 +330,9 @@ class _Reader:
         start, stop = element.get("startTime"), element.get("stopTime")
         structure.start_time = None if start is None else float(start)
         structure.stop_time = None if stop is None else float(stop)
+        for name, text, value in (("startTime", start, structure.start_time), ("stopTime", stop, structure.stop_time)):
+            if value is not None and not math.isfinite(value):
+                raise self.fail(element, f"DefaultExperiment: {name} {text} is not a finite number")
         if None not in (structure.start_time, structure.stop_time) and structure.stop_time < structure.start_time:
             raise self.fail(element, f"DefaultExperiment: stopTime {stop} is before startTime {start}")
         osp_step = None
