@@ -1,11 +1,14 @@
 """``wmr-cosim run``: co-simulate an SSP (by default the paper case) and write results and figures."""
 
+import signal
 import sys
 from pathlib import Path
 
 from . import add_command
+from ..archive import parse_limits
 from ..core.errors import SimulationError
 from ..fileio import ensure_output_dir
+from ..numerals import finite_number
 
 __all__ = ["add_commands"]
 
@@ -23,8 +26,8 @@ def add_commands(subparsers):
     p.add_argument("ssp", nargs="?", metavar="SSP", help="an .ssp archive, a folder with SystemStructure.ssd, "
                    "or an .ssd file (default: the paper case)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
-    p.add_argument("--stop-time", type=float, metavar="T", help="stop time in s (default: the SSP's DefaultExperiment)")
-    p.add_argument("--step", type=float, metavar="H", help="communication step in s (default: the SSP's master "
+    p.add_argument("--stop-time", type=finite_number, metavar="T", help="stop time in s (default: the SSP's DefaultExperiment)")
+    p.add_argument("--step", type=finite_number, metavar="H", help="communication step in s (default: the SSP's master "
                    "annotation, else the sampling period h of the sampled elements)")
     p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"),
                    help="master algorithm (default: the SSP's, else gauss-seidel)")
@@ -32,8 +35,12 @@ def add_commands(subparsers):
                    "(default: derived from the connections: planner, controllers, then plant)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="ELEMENT.PARAMETER=VALUE",
                    help="override a parameter (or an input's start value) after the SSP's bindings; repeatable")
-    p.add_argument("--bound", type=float, default=None, metavar="B",
+    p.add_argument("--bound", type=finite_number, default=None, metavar="B",
                    help="stop the run as diverged when a signal's magnitude exceeds B (default 1e6)")
+    p.add_argument("--unpack-limits", metavar="member=SIZE,total=SIZE,ratio=R",
+                   help="bounds on unpacking the SSP archive and each FMU: size of one member, of all members "
+                   "of one archive, and expansion ratio of a member over 1 MiB (default member=512M,total=2G,"
+                   "ratio=200; SIZE in bytes or with k, M, G)")
     p.add_argument("--in-process", action="store_true",
                    help="run the loop of Fig. 3 from the core math, without FMUs (same parameters and columns)")
     p.add_argument("--no-plots", action="store_true", help="do not write the figures")
@@ -77,11 +84,22 @@ class _Progress:
 
 
 def run(args):
+    from ..orchestrator.interrupt import StopSignals
+
+    # SIGINT, SIGTERM and SIGHUP stop a run at the next macro step and clean up like Ctrl-C.
+    with StopSignals((signal.SIGINT, signal.SIGTERM, signal.SIGHUP)) as stop:
+        return _run(args, stop)
+
+
+def _run(args, stop):
+    from ..orchestrator.interrupt import RunInterrupted
     from ..orchestrator.master import DEFAULT_BOUND
-    from ..orchestrator.results import write_failure, write_results
+    from ..orchestrator.results import FAILURE, PARTIAL, RESULTS, SUMMARY, write_failure, write_results
     from ..orchestrator.simulate import simulate_ssp
 
-    out = ensure_output_dir(args.out)
+    limits = parse_limits(args.unpack_limits) if args.unpack_limits is not None else None
+    figures = () if args.no_plots else __import__("wmr_cosim.orchestrator.plots", fromlist=["FIGURES"]).FIGURES.values()
+    out = ensure_output_dir(args.out, (RESULTS, SUMMARY, FAILURE, PARTIAL, *figures))
     quiet = args.quiet
     ssp = Path(args.ssp) if args.ssp else _paper_case(out, quiet)
     order = [s.strip() for s in args.order.split(",")] if args.order else None
@@ -103,10 +121,12 @@ def run(args):
         result = simulate_ssp(ssp, stop_time=args.stop_time, step_size=args.step, algorithm=args.algorithm,
                               order=order, overrides=args.overrides,
                               bound=args.bound if args.bound is not None else DEFAULT_BOUND,
-                              progress=progress, in_process=args.in_process, on_ready=on_ready)
-    except SimulationError as error:
+                              progress=progress, in_process=args.in_process, on_ready=on_ready, limits=limits,
+                              stop=stop)
+    except (SimulationError, RunInterrupted) as error:
         progress.close()
-        write_failure(error, out, ssp)
+        if getattr(error, "partial", None) is not None:  # interrupted before the run began: nothing to report
+            write_failure(error, out, ssp)
         raise
     progress.close()
     summary = write_results(result, out, ssp, in_process=args.in_process)

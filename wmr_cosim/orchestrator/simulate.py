@@ -1,13 +1,18 @@
 """Running an SSP: settings from the command line, the SSP, or the FMUs, then the master."""
 
+import math
+import threading
 from dataclasses import dataclass
 
 from ..core.errors import UserError
 from ..ssp.ssd import open_ssp
+from .interrupt import StopSignals, deferring
 from .master import ALGORITHMS, DEFAULT_BOUND, Execution
 from .system import derive_order, load_system
 
 __all__ = ["RunSettings", "resolve_settings", "simulate_ssp"]
+
+_FMU_RUNS = threading.Lock()
 
 
 @dataclass
@@ -32,6 +37,14 @@ def resolve_settings(system, stop_time=None, step_size=None, algorithm=None, ord
         if len(periods) != 1:
             raise UserError("no step size: the SSP gives none; give --step")
         step = periods.pop()
+    for name, value in (("start time", start), ("stop time", stop), ("step size", step)):
+        if not math.isfinite(value):
+            raise UserError(f"{name} {value:g} s is not allowed: it must be a finite number")
+    if not step > 0:
+        raise UserError(f"step size {step:g} s is not allowed: it must be > 0")
+    if not round((stop - start) / step) >= 1:
+        raise UserError(f"stop time {stop:g} s is less than one step of {step:g} s after the start time {start:g} s: "
+                        "nothing to simulate")
     algorithm = algorithm or structure.master.algorithm or "gauss-seidel"
     if algorithm not in ALGORITHMS:
         raise UserError(f"unknown algorithm '{algorithm}': use one of {', '.join(ALGORITHMS)}")
@@ -41,7 +54,7 @@ def resolve_settings(system, stop_time=None, step_size=None, algorithm=None, ord
 
 
 def simulate_ssp(ssp, stop_time=None, step_size=None, algorithm=None, order=None, overrides=(),
-                 bound=DEFAULT_BOUND, progress=None, in_process=False, on_ready=None):
+                 bound=DEFAULT_BOUND, progress=None, in_process=False, on_ready=None, limits=None, stop=None):
     """Co-simulate the system in ``ssp`` (an .ssp archive, a folder or an .ssd file).
 
     Parameters
@@ -62,12 +75,30 @@ def simulate_ssp(ssp, stop_time=None, step_size=None, algorithm=None, order=None
         Run the loop of Fig. 3 from the core math instead of the FMUs.
     on_ready : callable, optional
         Called as ``on_ready(system, settings)`` once everything is checked, before the run.
+    limits : wmr_cosim.archive.UnpackLimits, optional
+        Bounds on unpacking the SSP archive and its FMUs (default ``wmr_cosim.archive.DEFAULT_LIMITS``).
+    stop : threading.Event or StopSignals, optional
+        Once set, the run stops at the next macro step.  Default: in the main thread, Ctrl-C
+        (SIGINT) does that (see :mod:`.interrupt`).
+
+    Raises
+    ------
+    UserError
+        Bad input, before anything runs.
+    SimulationError
+        The run failed; its ``partial`` attribute holds the rows computed so far.
+    RunInterrupted
+        The run was stopped (a KeyboardInterrupt); ``partial`` and ``time`` say how far it got.
 
     Returns
     -------
     RunResult
     """
-    with open_ssp(ssp) as package:
+    if stop is None:
+        with StopSignals() as stop:
+            return simulate_ssp(ssp, stop_time, step_size, algorithm, order, overrides, bound, progress, in_process,
+                                on_ready, limits, stop)
+    with open_ssp(ssp, limits) as package:
         system = load_system(package)
         for assignment in overrides:
             system.set_parameter(assignment)
@@ -80,13 +111,21 @@ def simulate_ssp(ssp, stop_time=None, step_size=None, algorithm=None, order=None
             return simulate_in_process(system, settings.step_size, settings.start_time, settings.stop_time,
                                        settings.algorithm)
         execution = Execution(system, settings.step_size, settings.start_time, settings.stop_time,
-                              settings.algorithm, settings.order, bound=bound)
+                              settings.algorithm, settings.order, bound=bound, stop=stop)
         if on_ready:
             on_ready(system, settings)
-        try:
-            execution.setup()
-            execution.initialize()
-            report = None if progress is None else (lambda k: progress(k, execution.n_steps))
-            return execution.run(report)
-        finally:
-            execution.close()
+        # FMUs run in here: a signal only asks the run to stop, and one run at a time instantiates,
+        # steps and frees FMUs (runs in threads side by side corrupted the heap now and then).
+        with _FMU_RUNS, deferring(stop):
+            try:
+                execution.setup()
+                execution.initialize()
+                if stop.is_set():
+                    raise execution.interrupted(1)
+                report = None if progress is None else (lambda k: progress(k, execution.n_steps))
+                result = execution.run(report)
+            finally:
+                execution.close()
+        if stop.is_set():
+            raise execution.interrupted(len(result.times))
+        return result

@@ -15,13 +15,16 @@ The Gauss-Seidel order is derived from the connections (:func:`derive_order`).
 """
 
 import difflib
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import fmpy
 from fmpy import read_model_description
 
 from ..core.errors import UserError
+from ..numerals import INT32, parse_integer, parse_real
+from ..ssp import schema
+from .slave import extracted_fmu
 
 __all__ = ["Element", "Link", "LoadedSystem", "load_system", "derive_order", "parse_value", "SETTABLE"]
 
@@ -113,12 +116,9 @@ def parse_value(var, text, context):
     """Convert the text ``text`` to the type of FMU variable ``var``; UserError if it does not fit."""
     try:
         if var.type == "Real":
-            value = float(text)
-            if not math.isfinite(value):
-                raise ValueError
-            return value
+            return parse_real(text)
         if var.type in ("Integer", "Enumeration"):
-            return int(text, 10)
+            return parse_integer(text)  # fmi2Integer is 32 bits: a larger value would wrap
         if var.type == "Boolean":
             lowered = text.lower()
             if lowered in ("true", "1"):
@@ -128,7 +128,8 @@ def parse_value(var, text, context):
             raise ValueError
         return text
     except ValueError:
-        expected = {"Real": "a finite number", "Integer": "an integer", "Enumeration": "an integer",
+        integer = f"an integer in {INT32[0]}..{INT32[1]}"
+        expected = {"Real": "a finite number", "Integer": integer, "Enumeration": integer,
                     "Boolean": "true or false"}.get(var.type, "a value")
         raise UserError(f"{context}: bad value '{text}' for {var.name}: expected {expected}") from None
 
@@ -145,14 +146,24 @@ def _binding_value(element, entry, var, context):
     raise UserError(f"{context}: {element}.{var.name} is {var.type} but the binding gives {entry.type} {value!r}")
 
 
-def _model_description(path, cache):
+def _model_description(path, cache, package):
+    """The model description of the FMU at ``path``, once it is unpacked safely and has its binary."""
     key = str(path)
     if key not in cache:
+        label = package.label(path.relative_to(package.root).as_posix()) if path.is_relative_to(package.root) \
+            else str(path)
+        folder = Path(extracted_fmu(path, package.limits, label))  # bounded, before anything reads it
         try:
-            cache[key] = read_model_description(str(path), validate=True)
+            with schema.LOCK:  # it compiles the FMI schema
+                md = read_model_description(str(path), validate=True)
         except Exception as e:
             first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise UserError(f"{path.name}: not a valid FMU: {first}") from None
+        if md.coSimulation is not None:
+            binary = f"binaries/{fmpy.platform}/{md.coSimulation.modelIdentifier}{fmpy.sharedLibraryExtension}"
+            if not (folder / binary).is_file():
+                raise UserError(f"{label}: the FMU has no binary for this platform ({binary})")
+        cache[key] = md
     return cache[key]
 
 
@@ -164,7 +175,7 @@ def load_system(package):
     cache = {}
     for comp in structure.components:
         path = package.resolve(comp.source)
-        md = _model_description(path, cache)
+        md = _model_description(path, cache, package)
         if md.coSimulation is None:
             raise UserError(f"{comp.name}: {comp.source} is not a co-simulation FMU")
         if md.fmiVersion != "2.0":

@@ -14,6 +14,7 @@ whole document, and keeps the line numbers of the enclosing document.
 
 import functools
 import os
+import threading
 
 from lxml import etree
 
@@ -22,12 +23,18 @@ from ..core.errors import UserError
 __all__ = [
     "SSD_SCHEMA",
     "SSV_SCHEMA",
+    "LOCK",
     "schema_dir",
     "schema",
     "errors",
     "check",
     "parse",
 ]
+
+#: Held while an XML Schema is compiled or validates: libxml2's schema compiler is not safe to run
+#: in two threads at once, and a validator keeps its errors in itself (fmpy's model description
+#: reader compiles the FMI schema on every call: hold this around it too).
+LOCK = threading.RLock()
 
 SSD_SCHEMA = "SystemStructureDescription.xsd"
 SSV_SCHEMA = "SystemStructureParameterValues.xsd"
@@ -40,13 +47,20 @@ def schema_dir():
     return os.path.join(os.path.dirname(fmpy.ssp.__file__), "schema")
 
 
-@functools.lru_cache(maxsize=None)
+_COMPILED = threading.local()
+
+
 def schema(name):
     """The compiled :class:`lxml.etree.XMLSchema` of ``name`` (:data:`SSD_SCHEMA` or :data:`SSV_SCHEMA`).
 
-    Compiled on first use and kept for the life of the process.
+    Compiled on first use in each thread and kept for the life of the thread: lxml gives every
+    thread its own libxml2 name dictionary, and a schema compiled in one thread that validates
+    documents of another corrupts the heap (the process aborts at exit).
     """
-    return etree.XMLSchema(etree.parse(os.path.join(schema_dir(), name)))
+    compiled = _COMPILED.__dict__.setdefault("schemas", {})
+    if name not in compiled:
+        compiled[name] = etree.XMLSchema(etree.parse(os.path.join(schema_dir(), name)))
+    return compiled[name]
 
 
 def errors(document, name):
@@ -57,10 +71,11 @@ def errors(document, name):
     list of (int, str)
         ``(line, message)`` of each violation, in document order; empty when valid.
     """
-    validator = schema(name)
-    if validator.validate(document):
-        return []
-    return [(entry.line, " ".join(entry.message.split())) for entry in validator.error_log]
+    with LOCK:
+        validator = schema(name)
+        if validator.validate(document):
+            return []
+        return [(entry.line, " ".join(entry.message.split())) for entry in validator.error_log]
 
 
 def check(document, name, where, error=UserError):
