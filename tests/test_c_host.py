@@ -18,6 +18,7 @@ import pytest
 from fmpy import read_model_description
 from scipy.integrate import quad
 
+from closed_forms import eq20, lag_integrator_step
 from conftest import get, set_
 from wmr_cosim.components import loader
 from wmr_cosim.components.build import fmu_path
@@ -85,14 +86,11 @@ def test_plant_in_the_c_host_matches_the_closed_form(c_host, unpack):
                     ramps={"u1": (u1, 0.0), "u2": (u2, 0.0)})
     rows = table(done)
 
-    def ramp(t, k, u, T):  # step response of k/(s (1 + T s)) from rest: k u (t - T (1 - e^{-t/T}))
-        return k * u * (t - T * (1.0 - math.exp(-t / T)))
-
     def v(t):
-        return ramp(t, k1, u1, T1)
+        return lag_integrator_step(t, k1, u1, T1)
 
     def theta(t):
-        return th0 + ramp(t, k2, u2, T2)
+        return th0 + lag_integrator_step(t, k2, u2, T2)
 
     for t, x, y, th, vel in rows[::20]:
         assert vel == pytest.approx(v(t), rel=1e-12, abs=1e-14)
@@ -142,10 +140,6 @@ def test_disturbance_in_the_c_host_is_eq_20(c_host, unpack):
     d = unpack("disturbance")
     rows = table(run_host(c_host, d, 1.0, 1000, ("d1", "d2")))
 
-    def eq20(delta, t):  # delta [s(t-110) - s(t-220) - s(t-440) + s(t-550) + s(t-770) - s(t-880)]
-        s = lambda t0: 1.0 if t >= t0 else 0.0  # noqa: E731
-        return delta * (s(110) - s(220) - s(440) + s(550) + s(770) - s(880))
-
     for t_end, d1, d2 in rows:
         t = t_end - 1.0  # sampled at the start of the step, held over it
         assert d1 == pytest.approx(eq20(0.006, t), abs=1e-15)
@@ -177,5 +171,6 @@ def test_without_any_python_the_fmu_says_what_it_needs(c_host, unpack, tmp_path)
     assert "WMR_COSIM_LIBPYTHON" in done.stderr
     # ... and the variable names it: the same FMU runs with WMR_COSIM_LIBPYTHON set
     shared = Path(sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("INSTSONAME"))
-    done = run_host(c_host, plant, 0.1, 2, ("x",), env={**CLEAN_ENV, "WMR_COSIM_LIBPYTHON": str(shared)})
+    done = run_host(c_host, plant, 0.1, 2, ("x",), ramps={"u1": (0.0, 0.0), "u2": (0.0, 0.0)},
+                    env={**CLEAN_ENV, "WMR_COSIM_LIBPYTHON": str(shared)})
     assert table(done)[-1, 1] == pytest.approx(paper_case.START[0])

@@ -7,15 +7,12 @@ and the inputs held, by the host.  Any other step is refused and changes nothing
 
 import math
 
-import numpy as np
 import pytest
-from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
 
 from wmr_cosim.components.build import fmu_path
 from wmr_cosim.components.fmi2 import StepRefused
 from wmr_cosim.components.pifc_fmu.wmr_pifc import WmrPifc
-from wmr_cosim.core.pifc import PIFCParameters, PIFuzzyController
 
 from conftest import get, set_
 
@@ -136,14 +133,3 @@ def test_refusal_names_the_step_h_and_the_nearest_allowed_steps(step, nearest):
                                      (1200.0, 12000)])
 def test_whole_multiples_within_the_tolerance_give_their_number_of_samples(step, n):
     assert initialized_pifc().samples_in_step(step, 0.1) == n
-
-
-def test_fmpy_defaults_give_a_real_run_of_the_pifc(fmu_dir, host):
-    """fmpy picks an output interval of 1.6 s (16 h) for the default 1200 s; it used to be refused at t = 0."""
-    fmu = fmu_path(fmu_dir, "pifc")
-    res = simulate_fmu(str(fmu), fmu_instance=host.instance(fmu, "pifc"), fmi_type="CoSimulation",
-                       start_values={"r": 0.02})
-    assert res["time"][-1] == 1200.0 and len(res) == 751
-    c = PIFuzzyController(PIFCParameters())  # the core, sampled 16 times per row
-    expected = [0.0] + [[c.step(0.02, 0.0) for _ in range(16)][-1] for _ in range(750)]
-    np.testing.assert_array_equal(res["u"], expected)

@@ -72,7 +72,11 @@ class Fmi2Slave(_PythonFmuSlave):
     author = "wmr-cosim"
     license = "MIT"
     version = "0.1.0"
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1200.0, step_size=0.1)
+    STOP_TIME = 1200.0  # of the FMU's DefaultExperiment: what a host runs the FMU alone for
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls.default_experiment = DefaultExperiment(start_time=0.0, stop_time=cls.STOP_TIME, step_size=0.1)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

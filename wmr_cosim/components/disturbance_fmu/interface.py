@@ -5,9 +5,11 @@ from ...core.disturbance import DisturbanceProfile
 from ...core.errors import require_integer_range
 from ..interface import integer_parameter, parameter, real_output
 
-__all__ = ["MODEL_NAME", "DESCRIPTION", "MAX_STEPS", "VARIABLES", "core_profiles"]
+__all__ = ["MODEL_NAME", "DESCRIPTION", "STOP_TIME", "MAX_STEPS", "VARIABLES", "core_profiles"]
 
 MODEL_NAME = "wmr_disturbance"
+# Stop time of the FMU's DefaultExperiment, for a host that runs it alone: the paper case's 1200 s, with all six switching times of (20).
+STOP_TIME = 1200.0
 MAX_STEPS = 8
 DESCRIPTION = (
     "Disturbance source: d_i(t) = delta_i * sum_j w_j sigma(t - t_j), i = 1, 2, with shared switching "

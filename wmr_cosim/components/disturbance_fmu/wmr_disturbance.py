@@ -7,6 +7,7 @@ from wmr_cosim.components.disturbance_fmu import interface
 class WmrDisturbance(Fmi2Slave):
     MODEL_NAME = interface.MODEL_NAME
     VARIABLES = interface.VARIABLES
+    STOP_TIME = interface.STOP_TIME
     description = interface.DESCRIPTION
 
     def initialize(self):

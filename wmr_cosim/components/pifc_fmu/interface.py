@@ -4,9 +4,11 @@ from ...core import paper_case
 from ...core.pifc import PIFCParameters
 from ..interface import calculated_parameter, integer_parameter, parameter, real_input, real_output
 
-__all__ = ["MODEL_NAME", "DESCRIPTION", "VARIABLES", "core_parameters", "calculated"]
+__all__ = ["MODEL_NAME", "DESCRIPTION", "STOP_TIME", "VARIABLES", "core_parameters", "calculated"]
 
 MODEL_NAME = "wmr_pifc"
+# Stop time of the FMU's DefaultExperiment, for a host that runs it alone: a minute of the response to a unit reference with y = 0 (no plant): filter and integral action.
+STOP_TIME = 60.0
 DESCRIPTION = (
     "PI-fuzzy controller with integration of the control signal and reference filter (Fig. 4), "
     "tuned by the Extended Symmetrical Optimum method (12), (18), (19). Samples its inputs at the "
@@ -19,7 +21,7 @@ DESCRIPTION = (
 
 # What is in the loop's units declares no unit (None): one FMU type serves C-1 (m/s) and C-2 (rad).
 VARIABLES = (
-    real_input("r", 0.0, None, "reference input r, unfiltered (v_r for C-1, theta_r for C-2)"),
+    real_input("r", 1.0, None, "reference input r, unfiltered (v_r for C-1, theta_r for C-2)"),
     real_input("y", 0.0, None, "controlled output y (v for C-1, theta for C-2)"),
     real_output("u", None, "control signal u_k = u_{k-1} + du_k", "discrete"),
     real_output("r_f", None, "filtered reference r~_k", "discrete"),

@@ -8,6 +8,7 @@ from wmr_cosim.core.pifc import PIFuzzyController
 class WmrPifc(Fmi2Slave):
     MODEL_NAME = interface.MODEL_NAME
     VARIABLES = interface.VARIABLES
+    STOP_TIME = interface.STOP_TIME
     description = interface.DESCRIPTION
 
     def calculated_parameters(self):

@@ -6,9 +6,11 @@ from ...core.planner import INCREMENT_BACKWARD, PlannerParameters
 from ...core.potential_field import Source
 from ..interface import integer_parameter, parameter, real_input, real_output
 
-__all__ = ["MODEL_NAME", "DESCRIPTION", "MAX_OBSTACLES", "VARIABLES", "core_parameters"]
+__all__ = ["MODEL_NAME", "DESCRIPTION", "STOP_TIME", "MAX_OBSTACLES", "VARIABLES", "core_parameters"]
 
 MODEL_NAME = "wmr_planner"
+# Stop time of the FMU's DefaultExperiment, for a host that runs it alone: the robot standing at the start while the reference sets off along the field and the outer loop (3)-(6) asks it to follow (past about 250 s the tracking error exceeds max_tracking_error).
+STOP_TIME = 200.0
 MAX_OBSTACLES = 8
 DESCRIPTION = (
     "Planner of Fig. 3: the reference trajectory follows the unit direction of an artificial "

@@ -4,9 +4,11 @@ from ...core import paper_case
 from ...core.plant import PlantParameters, PlantState
 from ..interface import parameter, real_input, real_output
 
-__all__ = ["MODEL_NAME", "DESCRIPTION", "VARIABLES", "INITIAL_STATE", "core_objects"]
+__all__ = ["MODEL_NAME", "DESCRIPTION", "STOP_TIME", "VARIABLES", "INITIAL_STATE", "core_objects"]
 
 MODEL_NAME = "wmr_plant"
+# Stop time of the FMU's DefaultExperiment, for a host that runs it alone: a minute with the inputs at their start values: the robot sets off on a widening turn.
+STOP_TIME = 60.0
 DESCRIPTION = (
     "Simplified dynamic model (1) of a wheeled mobile robot with two degrees of freedom: "
     "kinematics plus H_p(s) = k_p / (s (1 + T_sigma s)) from u1 to v and from u2 to theta. "
@@ -18,8 +20,8 @@ DESCRIPTION = (
 INITIAL_STATE = {"x0": "x", "y0": "y", "theta0": "theta", "v0": "v", "a_v0": "a_v", "omega0": "omega"}
 
 VARIABLES = (
-    real_input("u1", 0.0, "1", "control signal of the velocity loop, from C-1"),
-    real_input("u2", 0.0, "1", "control signal of the angle loop, from C-2"),
+    real_input("u1", 0.01, "1", "control signal of the velocity loop, from C-1"),
+    real_input("u2", 0.002, "1", "control signal of the angle loop, from C-2"),
     real_input("d1", 0.0, "1", "disturbance input added to u1 (contact with the Intelligent Space)"),
     real_input("d2", 0.0, "1", "disturbance input added to u2"),
     real_output("x", "m", "x coordinate of the centre of the rear axle", "continuous"),

@@ -1,0 +1,102 @@
+"""fmpy's command line on each FMU with no options at all gives a real run.
+
+fmpy picks the stop time from the FMU's DefaultExperiment and an output interval of its own
+(for the PI-FC and the planner a whole multiple of h, which they take as that many samples),
+and holds every input at its start value. Each run is checked against a computation that
+does not go through FMI: a closed form, or the core stepped sample by sample.
+"""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from closed_forms import eq20, lag_integrator_step
+from wmr_cosim.components.build import fmu_path
+from wmr_cosim.components.pifc_fmu import interface as pifc_interface
+from wmr_cosim.components.planner_fmu import interface as planner_interface
+from wmr_cosim.components.plant_fmu import interface as plant_interface
+from wmr_cosim.core import paper_case
+from wmr_cosim.core.pifc import PIFuzzyController
+from wmr_cosim.core.planner import OuterLoop
+
+
+def fmpy_simulate(fmu, tmp_path):
+    """``fmpy simulate FMU`` and nothing else; the result as a structured array."""
+    out = tmp_path / f"{fmu.stem}.csv"
+    # fmpy's process imports numpy: OpenBLAS's thread pool has been seen to abort at exit
+    # ("corrupted double-linked list" in its thread shutdown) after the results were written,
+    # in about one run in fifty here; a single BLAS thread has no pool to shut down.
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
+    fmpy = Path(sys.executable).with_name("fmpy")  # the command fmpy installs
+    done = subprocess.run([str(fmpy), "simulate", str(fmu), "--output-file", str(out)],
+                          capture_output=True, text=True, env=env, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return np.genfromtxt(out, delimiter=",", names=True)
+
+
+def defaults(interface):
+    return {v.name: v.start for v in interface.VARIABLES if v.start is not None}
+
+
+def test_plant(fmu_dir, tmp_path):
+    rows = fmpy_simulate(fmu_path(fmu_dir, "plant"), tmp_path)
+    p = defaults(plant_interface)
+    assert rows["time"][-1] == plant_interface.STOP_TIME and len(rows) > 100
+    for r in rows[:: len(rows) // 10]:
+        t = r["time"]
+        assert r["v"] == pytest.approx(lag_integrator_step(t, p["k_p1"], p["u1"], p["T_sigma1"]), rel=1e-12, abs=1e-15)
+        assert r["theta"] == pytest.approx(p["theta0"] + lag_integrator_step(t, p["k_p2"], p["u2"], p["T_sigma2"]),
+                                           rel=1e-12)
+    assert rows["x"][-1] - rows["x"][0] > 5.0  # the robot drove off
+
+
+def test_pifc(fmu_dir, tmp_path):
+    rows = fmpy_simulate(fmu_path(fmu_dir, "pifc"), tmp_path)
+    values = defaults(pifc_interface)
+    controller = PIFuzzyController(pifc_interface.core_parameters(values))
+    h = values["h"]
+    assert rows["time"][-1] == pytest.approx(pifc_interface.STOP_TIME)
+    samples = round((rows["time"][1] - rows["time"][0]) / h)  # fmpy's output interval, in samples
+    expected = [0.0]
+    for _ in range(len(rows) - 1):
+        for _ in range(samples):
+            u = controller.step(values["r"], values["y"])
+        expected.append(u)
+    np.testing.assert_array_equal(rows["u"], expected)
+    assert rows["u"][-1] > 1.0  # integral action on a held error
+
+
+def test_planner(fmu_dir, tmp_path):
+    rows = fmpy_simulate(fmu_path(fmu_dir, "planner"), tmp_path)
+    values = defaults(planner_interface)
+    loop = OuterLoop(planner_interface.core_parameters(values))
+    loop.precompute()
+    x, y, theta = values["x"], values["y"], values["theta"]
+    loop.initialize(x, y, theta)
+    h = values["h"]
+    samples = round((rows["time"][1] - rows["time"][0]) / h)
+    assert samples >= 1 and rows["time"][-1] == pytest.approx(planner_interface.STOP_TIME)
+    k = 0
+    for r in rows[1:]:
+        for _ in range(samples):
+            x_r, y_r, v_r, theta_r, _, _ = loop.step(k * h, x, y, theta)
+            k += 1
+        assert (r["x_r"], r["y_r"], r["v_r"]) == (x_r, y_r, v_r)
+    # the reference moved along the (curved) field at the reference speed V of (10)
+    path = np.hypot(np.diff(rows["x_r"]), np.diff(rows["y_r"])).sum()
+    assert path == pytest.approx(paper_case.SPEED * planner_interface.STOP_TIME, rel=1e-3)
+    assert rows["v_r"][-1] > 1.0  # the robot stood still: the correction branch of (3), (4) asks for e / h
+
+
+def test_disturbance(fmu_dir, tmp_path):
+    rows = fmpy_simulate(fmu_path(fmu_dir, "disturbance"), tmp_path)
+    step = rows["time"][1] - rows["time"][0]
+    for r in rows[1:]:
+        t = r["time"] - step  # sampled at the start of the step, held over it
+        assert r["d1"] == pytest.approx(eq20(paper_case.DELTA1, t), abs=1e-15)
+        assert r["d2"] == pytest.approx(eq20(paper_case.DELTA2, t), abs=1e-15)
+    assert set(np.round(rows["d1"], 6)) == {0.0, 0.006, -0.006}  # it switched both ways
