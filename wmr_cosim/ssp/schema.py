@@ -12,7 +12,6 @@ separately against the SSV schema: :func:`check` accepts an element as well as a
 whole document, and keeps the line numbers of the enclosing document.
 """
 
-import functools
 import os
 import threading
 
