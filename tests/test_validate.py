@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 import zipfile
+from pathlib import Path
 
 import pytest
 
@@ -253,7 +254,11 @@ def test_command_line(fmu_dir, tmp_path):
     complete = with_loader(fmu_path(fmu_dir, "plant"), tmp_path / "wmr_plant.fmu", config=LOADER)
     r = subprocess.run([sys.executable, "-m", "wmr_cosim", "validate", str(complete)], capture_output=True, text=True)
     assert (r.returncode, r.stderr) == (0, "")
-    assert r.stdout == f"{complete}: OK (FMI 2.0 co-simulation FMU wmr_plant, 4 inputs, 6 outputs, 10 parameters)\n"
+    recorded = LOADER["libpython"]
+    here = "present here" if Path(recorded).is_file() else "not on this machine"
+    assert r.stdout == (f"{complete}: OK (FMI 2.0 co-simulation FMU wmr_plant, 4 inputs, 6 outputs, 10 parameters; "
+                        f"in a host without Python it loads $WMR_COSIM_LIBPYTHON, else {recorded} ({here}), "
+                        "else libpython3.11.so.1.0 from the dynamic linker's path)\n")
     r = subprocess.run([sys.executable, "-m", "wmr_cosim", "validate", str(tmp_path / "nothing.ssp")],
                        capture_output=True, text=True)
     assert (r.returncode, r.stdout, len(r.stderr.splitlines())) == (2, "", 1)

@@ -192,11 +192,24 @@ def _fmu_summary(md):
             f"{count('output')} outputs, {count('parameter')} parameters")
 
 
+def loader_note(path):
+    """Which interpreter the FMU's loader takes in a host without Python, or "" for an FMU without one."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            config = json.loads(z.read(LOADER_CONFIG))
+    except (KeyError, OSError, ValueError, zipfile.BadZipFile):
+        return ""
+    recorded = str(config.get("libpython", ""))
+    here = "present here" if recorded and Path(recorded).is_file() else "not on this machine"
+    return (f"; in a host without Python it loads $WMR_COSIM_LIBPYTHON, else {recorded} ({here}), "
+            f"else {Path(recorded).name} from the dynamic linker's path")
+
+
 def validate_fmu(path):
     """Check the FMU at ``path``; a :class:`Report`."""
     path = Path(path)
     problems, md = _fmu_problems(path)
-    return Report(path, problems, "" if problems else _fmu_summary(md))
+    return Report(path, problems, "" if problems else _fmu_summary(md) + loader_note(path))
 
 
 # -- SSP archives ---------------------------------------------------------------------------------
