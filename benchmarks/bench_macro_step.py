@@ -8,6 +8,8 @@ Builds the FMUs and paper_case.ssp into a temporary folder, then times, R times 
 * ``orchestrator``: the Gauss-Seidel loop of ``wmr_cosim.orchestrator`` (setup and
   initialization excluded), as ``wmr-cosim run`` uses it;
 * ``orchestrator jacobi``: the same with the Jacobi algorithm;
+* ``orchestrator, no loader``: Gauss-Seidel on copies of the FMUs whose binary is
+  pythonfmu's library itself, without the FMUs' loader in front: the loader's cost;
 * ``fmpy minimal loop``: the same five FMUs stepped by a plain loop over fmpy's
   ``FMU2Slave`` methods (setReal / doStep / getReal per element and step), the
   baseline a user would write;
@@ -31,6 +33,34 @@ def _paper_case(folder):
 
     build_all(folder)
     return write_paper_case(folder).path
+
+
+def _without_loader(ssp, folder):
+    """A copy of ``ssp`` whose FMUs load pythonfmu's library directly (Python hosts only)."""
+    import zipfile
+
+    def strip(fmu_bytes):
+        import io
+
+        out = io.BytesIO()
+        with zipfile.ZipFile(io.BytesIO(fmu_bytes)) as z, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as w:
+            names = z.namelist()
+            real = {n for n in names if n.endswith("_pythonfmu.so")}
+            for n in names:
+                if n in real or n == "resources/wmr_cosim_loader.json":
+                    continue
+                data = z.read(n)
+                if n.startswith("binaries/linux64/") and n.endswith(".so"):
+                    data = z.read(n[:-3] + "_pythonfmu.so")
+                w.writestr(n, data)
+        return out.getvalue()
+
+    target = Path(folder) / "no_loader.ssp"
+    with zipfile.ZipFile(ssp) as z, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as w:
+        for n in z.namelist():
+            data = z.read(n)
+            w.writestr(n, strip(data) if n.endswith(".fmu") else data)
+    return target
 
 
 def time_orchestrator(ssp, steps, algorithm):
@@ -113,8 +143,10 @@ def main(argv=None):
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as folder:
         ssp = _paper_case(Path(folder))
+        bare = _without_loader(ssp, folder)
         loops = {
             "orchestrator gauss-seidel": lambda: time_orchestrator(ssp, args.steps, "gauss-seidel"),
+            "orchestrator, no loader": lambda: time_orchestrator(bare, args.steps, "gauss-seidel"),
             "orchestrator jacobi": lambda: time_orchestrator(ssp, args.steps, "jacobi"),
             "fmpy minimal loop": lambda: time_fmpy_minimal(ssp, args.steps),
             "in-process (no FMUs)": lambda: time_in_process(args.steps),
