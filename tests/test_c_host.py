@@ -35,7 +35,7 @@ def c_host(tmp_path_factory):
     if cc is None:
         pytest.skip("no C compiler on this machine (set CC or install gcc): the C host cannot be built")
     out = tmp_path_factory.mktemp("c_host") / "fmi2_host"
-    subprocess.run([cc, "-O1", "-std=c11", "-Wall", "-Werror", f"-I{loader._fmi_headers()}", "-o", str(out),
+    subprocess.run([cc, "-O1", "-std=c11", "-Wall", "-Werror", f"-I{loader.fmi_headers()}", "-o", str(out),
                     str(HOST_SOURCE), "-ldl"], check=True, capture_output=True, text=True)
     linked = subprocess.run(["ldd", str(out)], capture_output=True, text=True).stdout
     assert "libpython" not in linked  # the host itself brings no interpreter

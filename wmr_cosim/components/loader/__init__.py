@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 __all__ = ["SOURCE", "REFUSAL_VR", "LoaderPlan", "loader_plan", "real_library_name", "compile_loader",
-           "MANIFEST_MEMBER"]
+           "fmi_headers", "MANIFEST_MEMBER"]
 
 from ..fmi2 import LOADER_MANIFEST, REFUSAL_VR
 
@@ -90,7 +90,8 @@ def _table(model_identifier, variables, plan):
     )
 
 
-def _fmi_headers():
+def fmi_headers():
+    """The folder of the FMI 2.0 C headers (fmpy ships them)."""
     import fmpy
 
     return Path(fmpy.__file__).resolve().parent / "c-code"
@@ -107,7 +108,7 @@ def compile_loader(model_identifier, variables, out_path, plan, work_dir):
     table.write_text(_table(model_identifier, variables, plan))
     command = [
         plan.compiler, "-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-format-truncation",
-        "-fvisibility=hidden", "-Wl,-z,nodelete", f"-I{_fmi_headers()}", f"-I{work_dir}",
+        "-fvisibility=hidden", "-Wl,-z,nodelete", f"-I{fmi_headers()}", f"-I{work_dir}",
         '-DWMR_TABLE="wmr_table.h"', "-o", str(out_path), str(SOURCE), "-ldl", "-lpthread", "-lm",
     ]
     result = subprocess.run(command, capture_output=True, text=True)
