@@ -352,10 +352,9 @@ def with_(args, **changes):
 
 
 DESIGN_CASES = [
-    ("tune tiny T_sigma", ["tune", *with_(TUNE, t_sigma="1e-300")], ["T_sigma = 1e-300", "division by zero"]),
-    ("tune huge T_sigma tiny k_p", ["tune", *with_(TUNE, t_sigma="1e300", k_p="1e-300")], ["T_sigma = 1e+300",
-                                                                                            "k_p = 1e-300"]),
-    ("tune huge B_e", ["tune", *with_(TUNE, b_e="1e308", k_p="1e-10")], ["B_du = inf", "must be a finite number"]),
+    ("tune tiny T_sigma", ["tune", *with_(TUNE, t_sigma="1e-300")], ["--t-sigma: T_sigma = 1e-300", "1e-09 to 1e+09"]),
+    ("tune huge T_sigma tiny k_p", ["tune", *with_(TUNE, t_sigma="1e300", k_p="1e-300")], ["--t-sigma: T_sigma = 1e+300"]),
+    ("tune huge B_e", ["tune", *with_(TUNE, b_e="1e308", k_p="1e-10")], ["--b-e: B_e = 1e+308", "1e-12 to 1e+12"]),
     ("tune beta NaN", ["tune", *with_(TUNE, beta="nan")], ["--beta", "not a finite number"]),
     ("tune underscores", ["tune", *with_(TUNE, h="0_1")], ["--h", "'0_1'"]),
     ("sensitivity tiny T_sigma", ["sensitivity", "--param", "k_p", "--input", "reference", "--t-sigma", "1e-300",

@@ -28,8 +28,9 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.optimize import brentq, minimize_scalar
 
-from ..core.errors import ParameterError, require_finite, require_integer_range
+from ..core.errors import ParameterError
 from ..core.reference_filter import GOLDEN_RATIO_SQUARED, REF_FILTER_16, REF_FILTER_NAMES
+from .guard import DesignParameterError, number, require_count, require_number
 from .loops import (BETA_DIAGRAM_MAX, filter_kind, filtered_closed_loop, open_loop_14,
                     require_design_beta)
 from .output import new_figure, write_results
@@ -43,6 +44,9 @@ __all__ = [
     "PerformanceIndices",
     "Fig5Diagrams",
     "require_band",
+    "resolvable",
+    "smallest_resolvable_beta",
+    "require_resolvable",
     "step_indices",
     "performance_indices",
     "beta_grid",
@@ -82,11 +86,58 @@ MIN_BAND = 1e-6  # a narrower band is lost in the round-off of the step response
 
 def require_band(band):
     """Return ``float(band)``; raise unless ``1e-6 <= band < 1`` (0.02 is 2 %)."""
-    band = require_finite("band", band)
+    band = require_number("band", band)
     if not MIN_BAND <= band < 1.0:
-        raise ParameterError(f"band = {band:g} is not allowed: it must satisfy {MIN_BAND:g} <= band < 1 "
-                             "(0.02 is +-2 %)")
+        raise DesignParameterError(f"band = {number(band)} is not allowed: it must satisfy {MIN_BAND:g} <= band < 1 "
+                                   "(0.02 is +-2 %)", ["band"])
     return band
+
+
+def _grid_length(sys, band):
+    """Poles of ``sys`` and the samples its step response needs: ``(poles, t_end, samples)``."""
+    poles = np.linalg.eigvals(np.asarray(sys.A, dtype=float))
+    slowest = float(np.min(-poles.real))
+    fastest = float(np.max(np.abs(poles)))
+    t_end = (math.log(1.0 / band) + _EXTRA_DECAY) / slowest
+    return poles, t_end, t_end * fastest * _STEPS_PER_FASTEST
+
+
+def resolvable(beta, ref_filter="none", band=DEFAULT_BAND):
+    """Whether the step response at ``beta`` is resolved by at most 200000 samples (:data:`_MAX_SAMPLES`).
+
+    As beta nears 1 the poles of (13) near the imaginary axis (slow decay of a fast
+    oscillation), and with (16) as beta nears 2.618 its second time constant vanishes (a fast
+    pole against a slow one); below some beta the grid would need more samples than the bound
+    and the indices would come from an aliased response.
+    """
+    kind = filter_kind(ref_filter)
+    if beta <= (GOLDEN_RATIO_SQUARED if kind == REF_FILTER_16 else 1.0):
+        return False
+    sys = control.ss(filtered_closed_loop(kind, beta, 1.0))
+    poles, _, samples = _grid_length(sys, band)
+    return bool(np.all(poles.real < 0.0)) and samples <= _MAX_SAMPLES
+
+
+def smallest_resolvable_beta(ref_filter="none", band=DEFAULT_BAND):
+    """The smallest beta, rounded up to 4 decimals, at which :func:`resolvable` holds (bisection)."""
+    kind = filter_kind(ref_filter)
+    low, high = (GOLDEN_RATIO_SQUARED if kind == REF_FILTER_16 else 1.0), BETA_DIAGRAM_MAX
+    while high - low > 1e-6:
+        middle = 0.5 * (low + high)
+        low, high = (low, middle) if resolvable(middle, kind, band) else (middle, high)
+    return math.ceil(high * 1e4) / 1e4
+
+
+def require_resolvable(beta, ref_filter, band, name="beta"):
+    """Return ``beta``; raise naming ``name`` (and band) unless :func:`resolvable` holds."""
+    if not resolvable(beta, ref_filter, band):
+        least = smallest_resolvable_beta(ref_filter, band)
+        raise DesignParameterError(
+            f"{name} = {number(beta)} is not allowed with band = {number(band)} and reference filter "
+            f"{REF_FILTER_NAMES[filter_kind(ref_filter)]}: it must be >= {least:g} (closer to "
+            f"{'2.618' if filter_kind(ref_filter) == REF_FILTER_16 else '1'} the step response needs more than "
+            f"{_MAX_SAMPLES} samples to be resolved)", [name])
+    return beta
 
 
 def _exact_step(sys):
@@ -133,9 +184,8 @@ def step_indices(sys, band=DEFAULT_BAND):
     def outside(t):
         return abs(y_exact(t) - final) - tolerance
 
-    slowest = float(np.min(-poles.real))
+    _, t_end, _ = _grid_length(sys, band)
     fastest = float(np.max(np.abs(poles)))
-    t_end = (math.log(1.0 / band) + _EXTRA_DECAY) / slowest
     while True:
         n = min(_MAX_SAMPLES, int(math.ceil(t_end * fastest * _STEPS_PER_FASTEST)) + 1)
         T = np.linspace(0.0, t_end, max(n, 2001))
@@ -187,12 +237,13 @@ def performance_indices(beta, ref_filter="none", band=DEFAULT_BAND):
     (43.4, 36.87)
     """
     beta = require_design_beta(beta, allow_max=True)
+    require_resolvable(beta, ref_filter, require_band(band))
     s = step_indices(filtered_closed_loop(ref_filter, beta, 1.0), band)
     _, pm, _, _ = control.margin(open_loop_14(beta, 1.0))
     return PerformanceIndices(beta, s.overshoot_pct, s.settling_time, s.first_settling_time, float(pm))
 
 
-def beta_grid(beta_min=None, beta_max=BETA_DIAGRAM_MAX, points=200, ref_filter="none"):
+def beta_grid(beta_min=None, beta_max=BETA_DIAGRAM_MAX, points=200, ref_filter="none", band=DEFAULT_BAND):
     """A geometric grid of beta values for the diagrams.
 
     Parameters
@@ -206,25 +257,36 @@ def beta_grid(beta_min=None, beta_max=BETA_DIAGRAM_MAX, points=200, ref_filter="
     points : int
         Number of values, 2..10000.
     ref_filter : {"none", "15", "16"} or {0, 1, 2}
+    band : float
+        The settling band the diagrams will use: near beta = 1 (or 2.618 with (16)) the
+        responses get too slow to resolve, the more so for a narrow band, and a ``beta_min``
+        below :func:`smallest_resolvable_beta` is refused.
 
     Returns
     -------
     numpy.ndarray
     """
     kind = filter_kind(ref_filter)
-    if beta_min is None:
+    default_start = beta_min is None
+    if default_start:
         beta_min = BETA_MIN_DEFAULT_16 if kind == REF_FILTER_16 else BETA_MIN_DEFAULT
     beta_min = require_design_beta(beta_min, name="beta_min")
     beta_max = require_design_beta(beta_max, allow_max=True, name="beta_max")
+    if default_start and not beta_min < beta_max:
+        raise DesignParameterError(f"beta_max = {number(beta_max)} is not allowed: it must be > {number(beta_min)}, "
+                                   "the default first beta (or give beta_min below it)", ["beta_max"])
     if kind == REF_FILTER_16 and not beta_min > GOLDEN_RATIO_SQUARED:
-        raise ParameterError(
-            f"beta_min = {beta_min:g} is not allowed with reference filter (16): (16) exists only for "
-            f"beta > {GOLDEN_RATIO_SQUARED:.4f} (leave beta_min out to start at {BETA_MIN_DEFAULT_16:g})"
-        )
+        raise DesignParameterError(
+            f"beta_min = {number(beta_min)} is not allowed with reference filter (16): (16) exists only for "
+            f"beta > {GOLDEN_RATIO_SQUARED:.4f} (leave beta_min out to start at {BETA_MIN_DEFAULT_16:g})",
+            ["beta_min"])
     if not beta_min < beta_max:
-        raise ParameterError(f"beta_min = {beta_min:g} is not allowed: it must be < beta_max = {beta_max:g}")
-    points = require_integer_range("points", points, 2, 10000)
-    return np.geomspace(beta_min, beta_max, points)
+        raise DesignParameterError(f"beta_min = {number(beta_min)} is not allowed: it must be < beta_max = "
+                                   f"{number(beta_max)}", ["beta_min", "beta_max"])
+    points = require_count("points", points, 2, 10000)
+    require_resolvable(beta_min, kind, require_band(band), "beta_min")  # the slowest response of the grid
+    # the rounding of geomspace may put inner values a little beyond the ends
+    return np.clip(np.geomspace(beta_min, beta_max, points), beta_min, beta_max)
 
 
 @dataclass(frozen=True)

@@ -20,9 +20,10 @@ import math
 
 import control
 
-from ..core.errors import ParameterError, require_finite, require_greater, require_positive
+from ..core.errors import ParameterError, require_greater, require_positive
 from ..core.eso_tuning import eso_tuning
 from ..core.reference_filter import REF_FILTER_NAMES, reference_filter_tf
+from .guard import DesignParameterError, number, require_number
 
 __all__ = [
     "BETA_DIAGRAM_MAX",
@@ -49,7 +50,7 @@ def require_design_beta(beta, allow_max=False, name="beta"):
     admits beta = 20 itself, the end point of the diagrams; ``name`` is the
     parameter named in the message.
     """
-    beta = require_finite(name, beta)
+    beta = require_number(name, beta)
     upper_ok = beta <= BETA_DIAGRAM_MAX if allow_max else beta < BETA_DIAGRAM_MAX
     if beta > 1.0 and upper_ok:
         return beta
@@ -59,7 +60,8 @@ def require_design_beta(beta, allow_max=False, name="beta"):
         if beta <= 1.0
         else "the Fig. 5 diagrams stop at beta = 20"
     )
-    raise ParameterError(f"{name} = {beta:g} is not allowed: it must satisfy {interval} ({reason})")
+    raise DesignParameterError(f"{name} = {number(beta)} is not allowed: it must satisfy {interval} ({reason})",
+                               [name])
 
 
 def filter_kind(name):

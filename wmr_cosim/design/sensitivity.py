@@ -41,7 +41,9 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from ..core.errors import ParameterError, require_finite, require_integer_range, require_positive
+from ..core.errors import require_positive
+from .guard import (GAIN_RANGE, TIME_RANGE, DesignParameterError, number, require_count, require_finite_results,
+                    require_number, require_range)
 from .loops import require_design_beta
 from .output import new_figure, write_results
 
@@ -76,9 +78,9 @@ class NominalLoop:
     beta : float
         ESO design parameter, 1 < beta < 20.
     T_sigma0 : float
-        Nominal plant time constant (s), > 0.
+        Nominal plant time constant (s), 1e-9 to 1e9 (:data:`~.guard.TIME_RANGE`).
     k_p0 : float
-        Nominal plant gain, > 0.
+        Nominal plant gain, 1e-12 to 1e12 (:data:`~.guard.GAIN_RANGE`).
     """
 
     beta: float = 4.0
@@ -87,8 +89,8 @@ class NominalLoop:
 
     def __post_init__(self):
         object.__setattr__(self, "beta", require_design_beta(self.beta))
-        object.__setattr__(self, "T_sigma0", require_positive("T_sigma", self.T_sigma0))
-        object.__setattr__(self, "k_p0", require_positive("k_p", self.k_p0))
+        object.__setattr__(self, "T_sigma0", require_range("T_sigma", self.T_sigma0, *TIME_RANGE, " s"))
+        object.__setattr__(self, "k_p0", require_range("k_p", self.k_p0, *GAIN_RANGE))
 
     def nominal(self, param):
         """The nominal value alpha0 of ``param`` ("k_p" or "T_sigma")."""
@@ -97,13 +99,14 @@ class NominalLoop:
 
 def _require_param(param):
     if param not in SENSITIVITY_PARAMETERS:
-        raise ParameterError(f"param = {param!r} is not allowed: it must be 'k_p' or 'T_sigma'")
+        raise DesignParameterError(f"param = {param!r} is not allowed: it must be 'k_p' or 'T_sigma'", ["param"])
     return param
 
 
 def _require_input(name):
     if name not in SENSITIVITY_INPUTS:
-        raise ParameterError(f"input = {name!r} is not allowed: it must be 'reference' or 'disturbance'")
+        raise DesignParameterError(f"input = {name!r} is not allowed: it must be 'reference' or 'disturbance'",
+                                   ["input"])
     return name
 
 
@@ -274,13 +277,52 @@ class SensitivityResponse:
         return cols
 
 
-def _require_delta(delta):
+_PARAMETER_RANGE = {"k_p": (GAIN_RANGE, ""), "T_sigma": (TIME_RANGE, " s")}
+# The response spans 1e-6 to 1e6 times T_c = beta T_sigma0: shorter shows nothing of the loop,
+# longer only its final value.
+STOP_TIME_RANGE = (1e-6, 1e6)
+
+
+def _require_delta(delta, loop, param):
+    """delta > -1, with the perturbed parameter alpha0 (1 + delta) in the range of alpha."""
     if delta is None:
         return None
-    delta = require_finite("delta", delta)
-    if not delta > -1.0:
-        raise ParameterError(f"delta = {delta:g} is not allowed: it must be > -1 so that alpha0 (1 + delta) > 0")
+    delta = require_number("delta", delta)
+    alpha0 = loop.nominal(param)
+    (low, high), unit = _PARAMETER_RANGE[param]
+    lowest, highest = low / alpha0 - 1.0, high / alpha0 - 1.0  # the bounds said are the bounds checked
+    if not (delta > -1.0 and lowest <= delta <= highest):
+        raise DesignParameterError(
+            f"delta = {number(delta)} is not allowed: it must be from {number(lowest)} to {number(highest)}, so "
+            f"that {param}0 (1 + delta) stays from {low:g} to {high:g}{unit}", ["delta"])
     return delta
+
+
+def _require_stop_time(stop_time, loop):
+    stop_time = require_number("stop_time", stop_time)
+    T_c = loop.beta * loop.T_sigma0
+    low, high = (k * T_c for k in STOP_TIME_RANGE)
+    if not (stop_time > 0.0 and low <= stop_time <= high):
+        raise DesignParameterError(
+            f"stop_time = {number(stop_time)} is not allowed: it must be > 0, from {number(low)} to {number(high)} s "
+            f"({STOP_TIME_RANGE[0]:g} to {STOP_TIME_RANGE[1]:g} times T_c = beta T_sigma0)", ["stop_time"])
+    return stop_time
+
+
+def _require_finite_response(loop, param, stop_time, delta, perturbed_stable, **columns):
+    """Raise naming the inputs to blame unless every column of the response is finite."""
+    bad = [name for name, values in columns.items() if values is not None and not np.all(np.isfinite(values))]
+    if not bad:
+        return
+    if bad == ["y_perturbed"] and not perturbed_stable:
+        raise DesignParameterError(
+            f"delta = {number(delta)}, stop_time = {number(stop_time)}: the loop with {param} = "
+            f"{number(loop.nominal(param) * (1.0 + delta))} is unstable and its output overflows before the stop "
+            "time; choose a smaller delta or a shorter stop time", ["delta", "stop_time"])
+    inputs = {"beta": loop.beta, "T_sigma": loop.T_sigma0, "k_p": loop.k_p0, "stop_time": stop_time}
+    if delta is not None:
+        inputs["delta"] = delta
+    require_finite_results(inputs, **{name: math.nan for name in bad})
 
 
 def sensitivity_response(loop, param, input="reference", stop_time=None, points=2001, delta=None):
@@ -317,24 +359,27 @@ def sensitivity_response(loop, param, input="reference", stop_time=None, points=
     input = _require_input(input)
     if stop_time is None:
         stop_time = 10.0 * loop.beta * loop.T_sigma0
-    stop_time = require_positive("stop_time", stop_time)
-    points = require_integer_range("points", points, 2, 1_000_000)
-    delta = _require_delta(delta)
+    stop_time = _require_stop_time(stop_time, loop)
+    points = require_count("points", points, 2, 1_000_000)
+    delta = _require_delta(delta, loop, param)
     T = np.linspace(0.0, stop_time, points)
     U = np.ones_like(T)
-    resp = control.forced_response(sensitivity_system(loop, param, input), T=T, U=U)
-    y, sigma = resp.outputs
-    extra = {}
-    if delta is not None:
-        alpha0 = loop.nominal(param)
-        perturbed = closed_loop_24(loop, **{param: alpha0 * (1.0 + delta)})
-        col = _INPUT_COLUMN[input]
-        extra = dict(
-            delta=delta,
-            y_predicted=y + sigma * delta * alpha0,
-            y_perturbed=control.forced_response(perturbed[:, col], T=T, U=U).outputs,
-            perturbed_stable=bool(np.all(np.linalg.eigvals(perturbed.A).real < 0.0)),
-        )
+    with np.errstate(all="ignore"):  # an overflow is reported below, naming what caused it
+        resp = control.forced_response(sensitivity_system(loop, param, input), T=T, U=U)
+        y, sigma = resp.outputs
+        extra = {}
+        if delta is not None:
+            alpha0 = loop.nominal(param)
+            perturbed = closed_loop_24(loop, **{param: alpha0 * (1.0 + delta)})
+            col = _INPUT_COLUMN[input]
+            extra = dict(
+                delta=delta,
+                y_predicted=y + sigma * delta * alpha0,
+                y_perturbed=control.forced_response(perturbed[:, col], T=T, U=U).outputs,
+                perturbed_stable=bool(np.all(np.linalg.eigvals(perturbed.A).real < 0.0)),
+            )
+    _require_finite_response(loop, param, stop_time, delta, extra.get("perturbed_stable"), states=resp.states,
+                             y_predicted=extra.get("y_predicted"), y_perturbed=extra.get("y_perturbed"))
     return SensitivityResponse(loop, param, input, resp.time, y, sigma, resp.states[3:], resp.states[:3], resp,
                                **extra)
 

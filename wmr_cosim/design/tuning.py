@@ -11,10 +11,12 @@ from dataclasses import dataclass
 
 from ..core.eso_tuning import PIFCTuning, pifc_tuning
 from ..core.fuzzy import OUTPUT_TERMS, FuzzyBlockParameters
-from .guard import extreme_values, require_finite_results
+from .guard import (GAIN_RANGE, TIME_RANGE, DesignParameterError, extreme_values, number, require_finite_results,
+                    require_number, require_range)
 from .loops import require_design_beta
 
-__all__ = ["PAPER_M", "PAPER_N", "PAPER_P", "DevelopmentSteps", "development_steps"]
+__all__ = ["PAPER_M", "PAPER_N", "PAPER_P", "SINGLETON_MIN", "DevelopmentSteps", "require_sampling_period",
+           "require_singleton_positions", "development_steps"]
 
 PAPER_M, PAPER_N, PAPER_P = 0.8, 1.2, 1.4  # section IV
 
@@ -83,6 +85,33 @@ class DevelopmentSteps:
         return "\n".join(lines)
 
 
+def require_sampling_period(h, beta, T_sigma):
+    """Return ``float(h)``; raise unless ``1e-9 s <= h < 2 T_c = 2 beta T_sigma`` (step 5)."""
+    h = require_number("h", h)
+    two_T_c = 2.0 * beta * T_sigma
+    if h < TIME_RANGE[0]:
+        raise DesignParameterError(f"h = {number(h)} is not allowed: it must be > 0, from {TIME_RANGE[0]:g} s "
+                                   f"to below 2 T_c = 2 beta T_sigma = {number(two_T_c)} s", ["h"])
+    if not h < two_T_c:
+        raise DesignParameterError(f"h = {number(h)} s is not allowed: it must be < 2 T_c = {number(two_T_c)} s "
+                                   "(quasi-continuous digital control, step 5)", ["h"])
+    return h
+
+
+SINGLETON_MIN = 1e-6  # m below this puts PS and NS on ZE: no design means that
+
+
+def require_singleton_positions(m, n, p):
+    """Return ``(m, n, p)`` as floats; raise unless ``1e-6 <= m < n < p < 2``, naming the ones out of order."""
+    values = {"m": require_number("m", m), "n": require_number("n", n), "p": require_number("p", p)}
+    m, n, p = values.values()
+    for names, ok in ((["m"], m >= SINGLETON_MIN), (["m", "n"], m < n), (["n", "p"], n < p), (["p"], p < 2.0)):
+        if not ok:
+            raise DesignParameterError(f"m, n, p = {number(m)}, {number(n)}, {number(p)} are not allowed: they must "
+                                       f"satisfy {SINGLETON_MIN:g} <= m < n < p < 2", names)
+    return m, n, p
+
+
 def development_steps(beta, T_sigma, k_p, h, B_e, m=PAPER_M, n=PAPER_N, p=PAPER_P):
     """Run steps 3, 6 and 7 for one PI-FC: return a :class:`DevelopmentSteps`.
 
@@ -91,21 +120,23 @@ def development_steps(beta, T_sigma, k_p, h, B_e, m=PAPER_M, n=PAPER_N, p=PAPER_
     beta : float
         ESO design parameter, 1 < beta < 20 (the range of the Fig. 5 diagrams).
     T_sigma : float
-        Plant time constant (s), > 0.
+        Plant time constant (s), 1e-9 to 1e9 (:data:`~.guard.TIME_RANGE`).
     k_p : float
-        Plant gain, > 0.
+        Plant gain, 1e-12 to 1e12 (:data:`~.guard.GAIN_RANGE`).
     h : float
-        Sampling period (s), 0 < h < 2 T_c.
+        Sampling period (s), 1e-9 <= h < 2 T_c.
     B_e : float
-        Scale of the input e of the fuzzy block, > 0 (unit of e).
+        Scale of the input e of the fuzzy block, 1e-12 to 1e12 (unit of e).
     m, n, p : float
-        Singleton positions, 0 < m < n < p < 2; defaults 0.8, 1.2, 1.4 as in section IV.
+        Singleton positions, 1e-6 <= m < n < p < 2; defaults 0.8, 1.2, 1.4 as in section IV.
+
+    Within these ranges every result is a finite, non-zero double.
 
     Raises
     ------
-    ParameterError
-        With one message naming the parameter and its allowed range, or the parameters at
-        which the computation overflows or divides by zero.
+    DesignParameterError
+        With one message naming the parameter and its allowed range; ``names`` lists the
+        parameters to blame.
 
     Examples
     --------
@@ -114,10 +145,15 @@ def development_steps(beta, T_sigma, k_p, h, B_e, m=PAPER_M, n=PAPER_N, p=PAPER_
     (0.4938, 0.0253, 0.00375)
     """
     beta = require_design_beta(beta)
+    T_sigma = require_range("T_sigma", T_sigma, *TIME_RANGE, " s")
+    k_p = require_range("k_p", k_p, *GAIN_RANGE)
+    h = require_sampling_period(h, beta, T_sigma)
+    B_e = require_range("B_e", B_e, *GAIN_RANGE)
+    m, n, p = require_singleton_positions(m, n, p)
     inputs = {"beta": beta, "T_sigma": T_sigma, "k_p": k_p, "h": h, "B_e": B_e}
-    with extreme_values(**inputs):
+    with extreme_values(**inputs):  # cannot happen within the ranges; kept as the last line of defence
         tuning = pifc_tuning(beta, T_sigma, k_p, h, B_e)
         fuzzy = FuzzyBlockParameters(B_e=B_e, B_de=tuning.B_de, B_du=tuning.B_du, m=m, n=n, p=p)
     require_finite_results(inputs, **{key: getattr(tuning, attr) for key, attr, _ in _ROWS},
                            **{"p B_du": fuzzy.singletons()[-1]})
-    return DevelopmentSteps(float(beta), float(T_sigma), float(k_p), float(h), float(B_e), fuzzy, tuning)
+    return DevelopmentSteps(beta, T_sigma, k_p, h, B_e, fuzzy, tuning)
