@@ -1,19 +1,29 @@
-"""Writing result files so that nothing is ever left half-written.
+"""Writing result files so that nothing is ever left half-written, alone or as a set.
 
 Every file is written to a temporary name in the same folder and renamed over the
 final name only once complete (``os.replace`` is atomic on POSIX and Windows), so an
 interrupted or failed run leaves the previous file, or none, but never a partial one.
+
+Files that belong together (``results.csv``, the figures and ``summary.json`` of one run)
+are written as a :func:`file_set`: each goes to its temporary name, and only when all are
+complete are they renamed, one after the other in the order written, with SIGINT, SIGTERM
+and SIGHUP held until the last rename is done.  A signal or an error before that leaves
+every earlier file as it was; a signal during the renames takes effect right after them.
 """
 
 import contextlib
+import contextvars
 import glob
+import hashlib
 import json
 import os
+import signal
 import tempfile
+import threading
 import time
 from pathlib import Path
 
-__all__ = ["atomic_write", "write_json", "ensure_output_dir"]
+__all__ = ["atomic_write", "write_json", "ensure_output_dir", "file_set", "FileSet", "file_digest"]
 
 
 def _file_mode():
@@ -62,9 +72,12 @@ def atomic_write(path, mode="w", **kwargs):
 
     On an exception the temporary file is removed and ``path`` is untouched.  The file
     gets the permissions of any new file (mkstemp's private 0600 is not kept).  Temporary
-    files of ``path`` that killed writers left behind are removed first.
+    files of ``path`` that killed writers left behind are removed first.  Inside a
+    :func:`file_set` of the folder of ``path`` the rename waits for the whole set.
     """
     path = Path(path)
+    batch = _FILE_SET.get()
+    staged = batch is not None and batch.holds(path)
     _remove_stale_parts(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".part", dir=path.parent)
     try:
@@ -73,11 +86,132 @@ def atomic_write(path, mode="w", **kwargs):
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp, _file_mode())
-        os.replace(tmp, path)
+        if staged:
+            batch.stage(path, tmp)
+        else:
+            os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+_FILE_SET = contextvars.ContextVar("wmr_cosim_file_set", default=None)
+_HELD_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
+
+
+def file_digest(path):
+    """``{"bytes": size, "sha256": hex digest}`` of the file ``path``."""
+    h = hashlib.sha256()
+    size = 0
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+            size += len(block)
+    return {"bytes": size, "sha256": h.hexdigest()}
+
+
+class FileSet:
+    """The files of one :func:`file_set`: written to temporary names, renamed together at its end."""
+
+    def __init__(self, directory):
+        self.directory = Path(directory).resolve()
+        self._staged = {}  # final path -> temporary path, in the order written
+
+    def holds(self, path):
+        """Whether ``path`` is in the set's folder (its writes wait for the set)."""
+        return Path(path).parent.resolve() == self.directory
+
+    def stage(self, path, tmp):
+        """Note the complete temporary file ``tmp`` of ``path``; a second write of ``path`` replaces the first."""
+        earlier = self._staged.pop(Path(path), None)
+        if earlier is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(earlier)
+        self._staged[Path(path)] = tmp
+
+    def digests(self):
+        """Size and SHA-256 of every file written so far, by name: what a reader checks the set with."""
+        return {path.name: file_digest(tmp) for path, tmp in self._staged.items()}
+
+    def discard(self):
+        for tmp in self._staged.values():
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+        self._staged.clear()
+
+    def commit(self, remove):
+        """Remove the files ``remove``, then rename the staged files in the order written."""
+        with _signals_held():
+            try:
+                for name in remove:
+                    (self.directory / name).unlink(missing_ok=True)
+                for path, tmp in list(self._staged.items()):
+                    os.replace(tmp, path)
+                    del self._staged[path]
+            finally:
+                self.discard()  # what an error left unrenamed
+            _sync_directory(self.directory)
+
+
+def _sync_directory(directory):
+    """Make the renames durable (POSIX; elsewhere, and on file systems that refuse, nothing)."""
+    with contextlib.suppress(OSError, AttributeError):
+        fd = os.open(directory, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """SIGINT, SIGTERM and SIGHUP wait until the block is done, then reach the handler that was in place.
+
+    Only the main thread receives signals in Python; in another thread this does nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending = []
+    previous = {}
+    try:
+        for signum in _HELD_SIGNALS:
+            previous[signum] = signal.signal(signum, lambda signum, frame: pending.append(signum))
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, signal.SIG_DFL if handler is None else handler)
+        if pending:
+            signal.raise_signal(pending[0])
+
+
+@contextlib.contextmanager
+def file_set(directory, remove=()):
+    """Write the files of ``directory`` that :func:`atomic_write` writes in this block as one set.
+
+    Each file goes to its temporary name; when the block ends normally the files named in
+    ``remove`` are deleted (reports the new set makes stale), then the files written are
+    renamed over their names in the order they were written, with signals held (a signal
+    that comes meanwhile takes effect after the last rename).  An exception in the block
+    (a signal included) removes the temporary files and leaves the folder as it was.
+    Writing the set's record last (``summary.json`` with :meth:`FileSet.digests` of the
+    others) lets a reader check that the files it sees belong together.
+
+    Yields
+    ------
+    FileSet
+    """
+    batch = FileSet(directory)
+    token = _FILE_SET.set(batch)
+    try:
+        yield batch
+    except BaseException:
+        _FILE_SET.reset(token)
+        batch.discard()
+        raise
+    _FILE_SET.reset(token)
+    batch.commit(remove)
 
 
 def write_json(path, data):

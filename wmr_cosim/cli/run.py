@@ -129,12 +129,16 @@ def _run(args, stop):
             write_failure(error, out, ssp)
         raise
     progress.close()
-    summary = write_results(result, out, ssp, in_process=args.in_process)
-    written = [out / "results.csv", out / "summary.json"]
+    figures = []
     if not args.no_plots:
         from ..orchestrator.plots import write_figures
 
-        written += write_figures(result, out)
+        def more():
+            figures.extend(write_figures(result, out))
+    # results.csv, the figures and summary.json replace the earlier ones together (a signal before
+    # the last is written leaves all of them as they were)
+    summary = write_results(result, out, ssp, in_process=args.in_process, more=None if args.no_plots else more)
+    written = [out / RESULTS, out / SUMMARY, *figures]
     say("wrote " + ", ".join(str(p) for p in written))
     if summary["final_distance_to_goal"] is not None:
         say(f"final distance to goal {summary['final_distance_to_goal']:.4f} m, tracking error max "

@@ -3,16 +3,28 @@
 ``results.csv`` has a ``time`` column, then one ``<element>.<variable>`` column per
 Real output of every element; row 0 holds the outputs after initialization and the
 last row the stop time.  Values are written with 17 significant digits, so they read
-back bit for bit.  Every file is written atomically (:mod:`wmr_cosim.fileio`).
+back bit for bit.
+
+The files of a run are written as one set (:func:`wmr_cosim.fileio.file_set`):
+``results.csv``, the figures, then ``summary.json``, whose ``"files"`` gives the size and
+SHA-256 of each of the others; they replace the earlier ones only once all are complete,
+in that order, so that a signal leaves either all the earlier files or all the new ones.
+A reader that wants to be sure the files belong together (one that reads while a run
+writes, or after a run was killed during its renames) checks them against
+``summary.json`` with :func:`inconsistent_files`.  A failed run's ``results.partial.csv``
+and ``failure.json`` are a set in the same way.
 """
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 
-from ..fileio import atomic_write, write_json
+from ..fileio import atomic_write, file_digest, file_set, write_json
 
-__all__ = ["tracking_metrics", "write_results", "write_failure", "read_results_csv", "summary"]
+__all__ = ["tracking_metrics", "write_results", "write_failure", "read_results_csv", "summary",
+           "inconsistent_files"]
 
 RESULTS = "results.csv"
 SUMMARY = "summary.json"
@@ -72,13 +84,16 @@ def _write_csv(path, result):
         np.savetxt(f, table, delimiter=",", fmt="%.17g")
 
 
-def write_results(result, out_dir, source, in_process=False):
-    """Write ``results.csv`` and ``summary.json`` into ``out_dir``; remove a stale failure report."""
-    _write_csv(out_dir / RESULTS, result)
-    data = summary(result, source, in_process)
-    write_json(out_dir / SUMMARY, data)
-    for stale in (FAILURE, PARTIAL):
-        (out_dir / stale).unlink(missing_ok=True)
+def write_results(result, out_dir, source, in_process=False, more=None):
+    """Write ``results.csv``, what ``more()`` writes (the figures) and ``summary.json`` into ``out_dir`` as one
+    set; remove a stale failure report first.  Returns the content of ``summary.json``."""
+    with file_set(out_dir, remove=(FAILURE, PARTIAL)) as files:
+        _write_csv(out_dir / RESULTS, result)
+        if more is not None:
+            more()
+        data = summary(result, source, in_process)
+        data["files"] = files.digests()
+        write_json(out_dir / SUMMARY, data)
     return data
 
 
@@ -96,12 +111,36 @@ def write_failure(error, out_dir, source):
                   "time": getattr(error, "time", None)}
     else:
         report = {"status": "failed", "source": str(source), "error": str(error)}
-    (out_dir / PARTIAL).unlink(missing_ok=True)  # the partial results of an earlier run are not these
-    if partial is not None and len(partial.times):
-        _write_csv(out_dir / PARTIAL, partial)
-        report["last_time"] = float(partial.times[-1])
-        report["partial_results"] = PARTIAL
-    write_json(out_dir / FAILURE, report)
+    with file_set(out_dir, remove=(PARTIAL,)) as files:  # the partial results of an earlier run are not these
+        if partial is not None and len(partial.times):
+            _write_csv(out_dir / PARTIAL, partial)
+            report["last_time"] = float(partial.times[-1])
+            report["partial_results"] = PARTIAL
+        report["files"] = files.digests()
+        write_json(out_dir / FAILURE, report)
+
+
+def inconsistent_files(out_dir, record=SUMMARY):
+    """The files that do not match the record (``summary.json``, or ``failure.json``) of ``out_dir``.
+
+    Returns the names of the files the record lists whose size or SHA-256 differ, or that
+    are missing; an empty list means the set is whole.  A record that is missing or
+    unreadable, or that lists no files (written by a version before records did), is
+    itself returned.
+    """
+    out_dir = Path(out_dir)
+    try:
+        files = json.loads((out_dir / record).read_text(encoding="utf-8"))["files"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return [record]
+    bad = []
+    for name, expected in files.items():
+        try:
+            if file_digest(out_dir / name) != expected:
+                bad.append(name)
+        except OSError:
+            bad.append(name)
+    return bad
 
 
 def read_results_csv(path):
