@@ -51,16 +51,24 @@ def test_summary_records_every_file_of_the_set(earlier):
 def test_a_signal_while_the_files_are_written_leaves_all_the_earlier_ones(paper_ssp, earlier, monkeypatch,
                                                                            capsys, signum, status):
     before = snapshot(earlier)
-    real = plots.figure_control
+    real_figure, real_stage = plots.figure_control, fileio.FileSet.stage
+    staged = []
 
-    def figure_then_signal(*args):  # fig9 is written; the signal comes while fig10 is drawn
+    def figure_then_signal(*args):  # fig9 is written; the signal comes as fig10 is drawn
         if args[2] == 10:
             os.kill(os.getpid(), signum)
-        return real(*args)
+        real_figure(*args)
+
+    def stage(self, path, tmp):
+        staged.append(path.name)
+        real_stage(self, path, tmp)
 
     monkeypatch.setattr(plots, "figure_control", figure_then_signal)
+    monkeypatch.setattr(fileio.FileSet, "stage", stage)
     assert main(["run", str(paper_ssp), "--out", str(earlier), *RUN]) == status
     assert capsys.readouterr().err.startswith(f"wmr-cosim run: interrupted ({signal.Signals(signum).name})")
+    # the signal is acted on once fig10 is complete, not inside matplotlib's drawing
+    assert staged == ["results.csv", *plots.FIGURES.values()]
     assert snapshot(earlier) == before  # results.csv, figures, summary.json, failure.json: all as they were
     assert not [p for p in earlier.iterdir() if p.name.endswith(".part")]
 

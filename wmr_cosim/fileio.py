@@ -114,8 +114,9 @@ def file_digest(path):
 class FileSet:
     """The files of one :func:`file_set`: written to temporary names, renamed together at its end."""
 
-    def __init__(self, directory):
+    def __init__(self, directory, checkpoint=None):
         self.directory = Path(directory).resolve()
+        self.checkpoint = checkpoint
         self._staged = {}  # final path -> temporary path, in the order written
 
     def holds(self, path):
@@ -129,6 +130,8 @@ class FileSet:
             with contextlib.suppress(FileNotFoundError):
                 os.unlink(earlier)
         self._staged[Path(path)] = tmp
+        if self.checkpoint is not None:
+            self.checkpoint()
 
     def digests(self):
         """Size and SHA-256 of every file written so far, by name: what a reader checks the set with."""
@@ -187,7 +190,7 @@ def _signals_held():
 
 
 @contextlib.contextmanager
-def file_set(directory, remove=()):
+def file_set(directory, remove=(), checkpoint=None):
     """Write the files of ``directory`` that :func:`atomic_write` writes in this block as one set.
 
     Each file goes to its temporary name; when the block ends normally the files named in
@@ -198,11 +201,14 @@ def file_set(directory, remove=()):
     Writing the set's record last (``summary.json`` with :meth:`FileSet.digests` of the
     others) lets a reader check that the files it sees belong together.
 
+    ``checkpoint``, if given, is called after each file is complete: a place to raise on a
+    stop request noted meanwhile (a signal deferred while a library, matplotlib say, draws).
+
     Yields
     ------
     FileSet
     """
-    batch = FileSet(directory)
+    batch = FileSet(directory, checkpoint)
     token = _FILE_SET.set(batch)
     try:
         yield batch

@@ -92,7 +92,7 @@ def run(args):
 
 
 def _run(args, stop):
-    from ..orchestrator.interrupt import RunInterrupted
+    from ..orchestrator.interrupt import RunInterrupted, deferring
     from ..orchestrator.master import DEFAULT_BOUND
     from ..orchestrator.results import FAILURE, PARTIAL, RESULTS, SUMMARY, write_failure, write_results
     from ..orchestrator.simulate import simulate_ssp
@@ -135,9 +135,18 @@ def _run(args, stop):
 
         def more():
             figures.extend(write_figures(result, out))
-    # results.csv, the figures and summary.json replace the earlier ones together (a signal before
-    # the last is written leaves all of them as they were)
-    summary = write_results(result, out, ssp, in_process=args.in_process, more=None if args.no_plots else more)
+    # results.csv, the figures and summary.json replace the earlier ones together: a signal before the
+    # last is written leaves all of them as they were, one during the renames takes effect after them.
+    # While they are written a signal is only noted and acted on between two files (raised inside
+    # matplotlib's drawing it came out as "Invalid bounding box", exit 1).
+    def checkpoint():
+        if stop.is_set():
+            raise RunInterrupted(stop.signum)
+
+    with deferring(stop):
+        summary = write_results(result, out, ssp, in_process=args.in_process,
+                                more=None if args.no_plots else more, checkpoint=checkpoint)
+    checkpoint()  # a signal during the renames
     written = [out / RESULTS, out / SUMMARY, *figures]
     say("wrote " + ", ".join(str(p) for p in written))
     if summary["final_distance_to_goal"] is not None:

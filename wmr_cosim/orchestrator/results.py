@@ -84,10 +84,11 @@ def _write_csv(path, result):
         np.savetxt(f, table, delimiter=",", fmt="%.17g")
 
 
-def write_results(result, out_dir, source, in_process=False, more=None):
+def write_results(result, out_dir, source, in_process=False, more=None, checkpoint=None):
     """Write ``results.csv``, what ``more()`` writes (the figures) and ``summary.json`` into ``out_dir`` as one
-    set; remove a stale failure report first.  Returns the content of ``summary.json``."""
-    with file_set(out_dir, remove=(FAILURE, PARTIAL)) as files:
+    set; remove a stale failure report first.  ``checkpoint()`` is called after each file (see
+    :func:`wmr_cosim.fileio.file_set`).  Returns the content of ``summary.json``."""
+    with file_set(out_dir, remove=(FAILURE, PARTIAL), checkpoint=checkpoint) as files:
         _write_csv(out_dir / RESULTS, result)
         if more is not None:
             more()
