@@ -2,6 +2,8 @@
 with a message log."""
 
 
+import wmr_cosim  # noqa: F401  (first: it keeps OpenBLAS to one thread before fmpy imports numpy; see there)
+
 import pytest
 from fmpy import calloc, free, read_model_description
 from fmpy.fmi1 import FMICallException
