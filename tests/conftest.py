@@ -1,17 +1,25 @@
 """Shared fixtures: the FMUs and the paper case built and run once per test session, and a small fmpy host
 with a message log."""
 
+import os
 
-import pytest
-from fmpy import calloc, free, read_model_description
-from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+# One OpenBLAS thread, set before numpy is first imported (pytest itself does not import it).
+# With its thread pool, a test process that loaded the pythonfmu libraries and drew matplotlib
+# figures aborted at exit in about one run in seven ("corrupted double-linked list", the
+# OpenBLAS thread-pool shutdown that the wmr-cosim process avoids with os._exit); with one
+# thread, 0 in 12.  The matrices of the tests are small.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import pytest  # noqa: E402
+from fmpy import calloc, free, read_model_description  # noqa: E402
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,  # noqa: E402
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
-from wmr_cosim.components.build import build_all
-from wmr_cosim.orchestrator.simulate import simulate_ssp
-from wmr_cosim.orchestrator.slave import extracted_fmu
-from wmr_cosim.ssp.paper_case import write_paper_case
+from wmr_cosim.components.build import build_all  # noqa: E402
+from wmr_cosim.orchestrator.simulate import simulate_ssp  # noqa: E402
+from wmr_cosim.orchestrator.slave import extracted_fmu  # noqa: E402
+from wmr_cosim.ssp.paper_case import write_paper_case  # noqa: E402
 
 
 @pytest.fixture(scope="session")

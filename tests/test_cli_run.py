@@ -45,11 +45,13 @@ def test_paper_case_from_scratch(paper_run):
 
 
 def test_figures_are_images(paper_run):
+    """The command writes the four figures at their size; what they draw: tests/test_figures.py."""
     out, _ = paper_run
+    sizes = {"fig7_vector_field.png": (768, 768), "fig8_trajectory.png": (768, 768),  # 6.4 x 6.4 in at 120 dpi
+             "fig9_u1.png": (432, 864), "fig10_u2.png": (432, 864)}  # 7.2 x 3.6 in
     for name in FIGURES:
         image = imread(out / name)
-        assert image.ndim == 3 and image.shape[0] > 300 and image.shape[1] > 300
-        assert image.std() > 0.05  # not blank
+        assert image.shape == (*sizes[name], 4), name
 
 
 def test_second_run_reuses_the_build(paper_run):

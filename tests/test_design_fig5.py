@@ -7,10 +7,10 @@ import control
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from wmr_cosim.core.errors import ParameterError
-from wmr_cosim.design.fig5 import (DESIGN_COLUMNS, beta_grid, design_diagrams, performance_indices,
+from wmr_cosim.design.fig5 import (DESIGN_COLUMNS, beta_grid, design_diagrams, performance_indices, plot_design,
                                    step_indices, write_design)
 from wmr_cosim.design.loops import (closed_loop_13, eso_closed_loop, filtered_closed_loop, open_loop_14,
                                     phase_margin_closed_form, reference_filter)
@@ -203,7 +203,101 @@ def test_band_is_checked():
         performance_indices(4.0, "none", 0.0)
 
 
+def printed_13(beta, kind):
+    """Numerator and denominator of (13), T_sigma = 1, through no filter, (15) or (16), as printed.
+
+    (13) = (1 + beta s) / (sqrt(beta^3) s^3 + sqrt(beta^3) s^2 + beta s + 1); (15) cancels the zero;
+    after (16) two real poles are left (docs/design.md).
+    """
+    b = math.sqrt(beta)
+    if kind == "16":
+        return [1.0], np.polymul([b, 1.0], [beta - b - 1.0, 1.0])
+    return ([beta, 1.0] if kind == "none" else [1.0]), [beta * b, beta * b, beta, 1.0]
+
+
+def step_closed_form(num, den):
+    """Unit step response by partial fractions, for distinct poles p: 1 + sum N(p) e^{pt} / (p D'(p))."""
+    poles = np.roots(den)
+    residues = np.polyval(num, poles) / (poles * np.polyval(np.polyder(den), poles))
+    final = np.polyval(num, 0.0) / np.polyval(den, 0.0)
+    return lambda t: final + np.real(np.exp(np.multiply.outer(np.asarray(t, dtype=float), poles)) @ residues)
+
+
+def indices_closed_form(beta, kind, band):
+    """(overshoot %, t_s, t_1) of the closed-form response: crossings by brentq, the peak by minimize_scalar."""
+    y = step_closed_form(*printed_13(beta, kind))
+    t = np.linspace(0.0, 150.0 * beta, 60001)
+    v = y(t)
+    out = np.abs(v - 1.0) > band
+    i, j = np.flatnonzero(~out)[0], np.flatnonzero(out)[-1]
+    off = lambda s: abs(y(s) - 1.0) - band  # noqa: E731
+    t_1 = brentq(off, t[i - 1], t[i], xtol=1e-13)
+    t_s = brentq(off, t[j], t[j + 1], xtol=1e-13)
+    k = int(np.argmax(v))
+    peak = -minimize_scalar(lambda s: -y(s), bounds=(t[k - 1], t[k + 1]), method="bounded",
+                            options={"xatol": 1e-12}).fun if 0 < k < len(t) - 1 else v[-1]
+    return max(0.0, 100.0 * (peak - 1.0)), t_s, t_1
+
+
+def phase_margin_14(beta):
+    """phi_r = atan(sqrt(beta)) - atan(1/sqrt(beta)) in degrees (SPEC section 5)."""
+    return math.degrees(math.atan(math.sqrt(beta)) - math.atan(1.0 / math.sqrt(beta)))
+
+
+# docs/design.md, "Check values at beta = 4": (sigma_1 %, t_s, t_1) by filter and band, phi_r = 36.87 deg.
+PUBLISHED_AT_4 = {("none", 0.02): (43.41, 16.55, 3.03), ("none", 0.05): (43.41, 14.69, 2.94),
+                  ("15", 0.02): (8.15, 13.27, 7.33), ("15", 0.05): (8.15, 11.93, 7.02),
+                  ("16", 0.02): (0.0, 9.20, 9.20), ("16", 0.05): (0.0, 7.35, 7.35)}
+
+
+@pytest.mark.parametrize("kind, band", sorted(PUBLISHED_AT_4))
+def test_published_check_values_at_beta_4(kind, band):
+    """The docs' table, to half its last printed digit, and the closed form to 1e-6 (both are exact)."""
+    p = performance_indices(4.0, kind, band)
+    got = (p.overshoot_pct, p.settling_time, p.first_settling_time)
+    for value, published, exact in zip(got, PUBLISHED_AT_4[kind, band], indices_closed_form(4.0, kind, band)):
+        assert abs(value - published) <= 0.005
+        assert value == pytest.approx(exact, abs=1e-6)
+    assert round(p.phase_margin_deg, 2) == 36.87 and p.phase_margin_deg == pytest.approx(phase_margin_14(4.0),
+                                                                                       abs=1e-6)
+
+
+def test_design_command_prints_the_published_line_for_filter_15(capsys, tmp_path):
+    """docs/design.md: `wmr-cosim design --out out/d15 --filter 15` prints this line at beta = 4."""
+    from wmr_cosim.cli import main
+
+    assert main(["design", "--out", str(tmp_path), "--filter", "15", "--points", "2", "--beta-min", "3.9",
+                 "--beta-max", "4.1"]) == 0
+    out = capsys.readouterr().out
+    assert "at beta = 4: overshoot 8.15 %, t_s/T_sigma 13.275, t_1/T_sigma 7.326, phase margin 36.87 deg\n" in out
+
+
+def test_design_figure_draws_the_four_indices():
+    """Each panel's curve against the closed forms: overshoot 43.4 % and phi_r 36.87 deg at beta = 4."""
+    betas = np.array([2.0, 4.0, 8.0])
+    fig = plot_design(design_diagrams(betas, "none", 0.02))
+    # Figure.get_suptitle needs matplotlib 3.8; pyproject allows 3.7
+    assert fig._suptitle.get_text() == (r"Fig. 5: performance indices of the ESO loop (13), (14) versus $\beta$, "
+                                        "no reference filter")
+    panels = {ax.get_ylabel(): ax for ax in fig.axes}
+    assert list(panels) == [r"overshoot $\sigma_1$ (%)", r"settling time $t_s/T_\Sigma$ (band $\pm$2 %)",
+                            r"first settling time $t_1/T_\Sigma$ (band $\pm$2 %)",
+                            r"phase margin $\varphi_r$ (deg), of (14)"]
+    exact = np.array([indices_closed_form(b, "none", 0.02) for b in betas])  # overshoot, t_s, t_1
+    expected = [exact[:, 0], exact[:, 1], exact[:, 2], [phase_margin_14(b) for b in betas]]
+    for ax, values in zip(panels.values(), expected):
+        assert ax.get_xlabel() == r"$\beta$" and ax.get_xscale() == "log"
+        (curve,) = ax.get_lines()
+        np.testing.assert_array_equal(curve.get_xdata(), betas)
+        np.testing.assert_allclose(curve.get_ydata(), values, rtol=0, atol=1e-6, err_msg=ax.get_ylabel())
+    overshoot, settling, first, margin = (ax.get_lines()[0].get_ydata()[1] for ax in panels.values())
+    assert round(overshoot, 1) == 43.4 and round(margin, 2) == 36.87  # SPEC section 5
+    assert abs(settling - 16.55) <= 0.005 and abs(first - 3.03) <= 0.005  # docs/design.md
+    assert fig.axes[1].get_yscale() == "log"  # t_s grows without bound as beta -> 1
+
+
 def test_design_files(tmp_path):
+    """The CSV columns against the closed forms, computed here: 12 significant digits are written."""
     betas = beta_grid(2.0, 6.0, 4)
     d = design_diagrams(betas, "15", 0.05)
     csv_path, png_path = write_design(tmp_path / "out", d)
@@ -212,8 +306,8 @@ def test_design_files(tmp_path):
     assert tuple(rows[0]) == DESIGN_COLUMNS
     values = np.array(rows[1:], dtype=float)
     np.testing.assert_allclose(values[:, 0], betas, rtol=1e-11)
-    expected = performance_indices(betas[2], "15", 0.05)
-    np.testing.assert_allclose(values[2], expected, rtol=1e-10)
-    np.testing.assert_allclose(values[:, 4], [phase_margin_closed_form(b) for b in betas], atol=1e-6)
+    for row, beta in zip(values, betas):
+        overshoot, t_s, t_1 = indices_closed_form(beta, "15", 0.05)
+        np.testing.assert_allclose(row[1:], [overshoot, t_s, t_1, phase_margin_14(beta)], rtol=1e-9)
     assert png_path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["design.csv", "design.png"]

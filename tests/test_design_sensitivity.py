@@ -9,7 +9,7 @@ from scipy.linalg import expm
 
 from wmr_cosim.core.errors import ParameterError
 from wmr_cosim.design.loops import closed_loop_13, eso_closed_loop
-from wmr_cosim.design.sensitivity import (NominalLoop, closed_loop_24, closed_loop_24_matrices,
+from wmr_cosim.design.sensitivity import (NominalLoop, closed_loop_24, closed_loop_24_matrices, plot_sensitivity,
                                           sensitivity_model, sensitivity_response, write_sensitivity)
 
 LOOPS = [NominalLoop(4.0, 1.0, 1.0), NominalLoop(6.0, 0.5, 2.0), NominalLoop(2.2, 1.7, 0.3)]
@@ -177,3 +177,44 @@ def test_bad_nominal_loop_is_refused():
         NominalLoop(T_sigma0=0.0)
     with pytest.raises(ParameterError, match="k_p = -1 is not allowed"):
         NominalLoop(k_p0=-1.0)
+
+
+@pytest.mark.parametrize("param, input, a", [("k_p", "reference", "k_p"), ("T_sigma", "disturbance", r"T_\Sigma")])
+def test_sensitivity_figure_draws_the_models(param, input, a):
+    """Top: y0, the true y at alpha0 (1 + delta) and the prediction, from the printed (24); bottom:
+    lambda_1..3 against central finite differences of the printed (24), as above."""
+    loop = NominalLoop(4.0, 1.0, 1.0)
+    r = sensitivity_response(loop, param, input, stop_time=30.0, points=301, delta=0.2)
+    fig = plot_sensitivity(r)
+    top, bottom = fig.axes
+    col = 0 if input == "reference" else 1
+    states = []
+    for value in (1.0, 1.2, 1 + 1e-4, 1 - 1e-4):
+        plant = {"k_p": 1.0, "T_sigma": 1.0, param: value}
+        A, B = printed_24(4.0, 1.0, 1.0, plant["k_p"], plant["T_sigma"])
+        states.append(exact_step(A, B[:, col], r.time))
+    nominal, perturbed, plus, minus = states
+    lambdas = (plus - minus) / 2e-4  # O(eps^2) = 1e-8 off, relative
+    change = "+20 %"
+    lines = {ln.get_label(): ln for ln in top.get_lines() if not ln.get_label().startswith("_")}
+    assert list(lines) == [r"nominal $y_0$", rf"true $y$, ${a}$ {change}",
+                           rf"prediction $y_0 + \sigma\,\Delta {a}$, ${a}$ {change}"]
+    y0, y_true, y_pred = (np.asarray(ln.get_ydata()) for ln in lines.values())
+    for ln in lines.values():
+        np.testing.assert_array_equal(ln.get_xdata(), r.time)
+    np.testing.assert_allclose(y0, nominal[:, 0], atol=1e-12)
+    np.testing.assert_allclose(y_true, perturbed[:, 0], atol=1e-12)
+    np.testing.assert_allclose(y_pred, nominal[:, 0] + 0.2 * lambdas[:, 0], atol=1e-6 * np.abs(lambdas).max())
+    assert np.abs(y_true - y0).max() > 0.05  # the three top curves are not one curve
+    curves = {ln.get_label(): np.asarray(ln.get_ydata()) for ln in bottom.get_lines()
+              if not ln.get_label().startswith("_")}
+    assert list(curves) == [r"$\sigma = \lambda_1$", r"$\lambda_2$", r"$\lambda_3$"]
+    for j, values in enumerate(curves.values()):
+        scale = np.abs(lambdas[:, j]).max()
+        np.testing.assert_allclose(values, lambdas[:, j], atol=1e-6 * scale, err_msg=f"lambda_{j + 1}")
+    assert top.get_ylabel() == "y" and bottom.get_xlabel() == "time (s)"
+    assert bottom.get_ylabel() == rf"$\partial x_j / \partial {a}$"
+    assert top.get_title() == (f"{input} step, sensitivity to ${a}$ ($\\beta$ = 4, "
+                               "$T_{\\Sigma 0}$ = 1 s, $k_{p0}$ = 1)")
+    assert [t.get_text() for t in top.get_legend().get_texts()] == list(lines)
+    assert [t.get_text() for t in bottom.get_legend().get_texts()] == list(curves)

@@ -3,21 +3,20 @@
 
 They need the roles of Fig. 3 in the system: a ``wmr_planner`` element (reference,
 obstacles, goal) and a ``wmr_plant`` element whose inputs u1, u2 are fed by the
-controllers.  PNG files, written atomically.
+controllers.  Each figure function returns its :class:`matplotlib.figure.Figure`, drawn
+on a bare figure (the Agg canvas, no pyplot state), and writes it as a PNG file,
+atomically, when given a path; :func:`draw_figures` returns them all by key of
+:data:`FIGURES`, so what is drawn can be read back from the artists.
 """
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
+from ..components.planner_fmu.interface import core_parameters
+from ..core.potential_field import field
+from ..fileio import atomic_write
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ..components.planner_fmu.interface import core_parameters  # noqa: E402
-from ..core.potential_field import field  # noqa: E402
-from ..fileio import atomic_write  # noqa: E402
-
-__all__ = ["FIGURES", "write_figures"]
+__all__ = ["FIGURES", "draw_figures", "write_figures", "figure7", "figure8", "figure_control"]
 
 FIGURES = {
     "fig7": "fig7_vector_field.png",
@@ -32,9 +31,15 @@ def _source_of(result, target):
 
 
 def _save(fig, path):
-    with atomic_write(path, "wb") as f:
-        fig.savefig(f, format="png", dpi=120)
-    plt.close(fig)
+    if path is not None:
+        with atomic_write(path, "wb") as f:
+            fig.savefig(f, format="png", dpi=120)
+    return fig
+
+
+def _new(width, height):
+    fig = Figure(figsize=(width, height))
+    return fig, fig.subplots()
 
 
 def _scene(ax, planner):
@@ -61,58 +66,69 @@ def _finish_plane(fig, ax, planner, limits, title, path):
     (x0, x1), (y0, y1) = limits
     ax.set(xlim=(x0, x1), ylim=(y0, y1), xlabel="x [m]", ylabel="y [m]", aspect="equal", title=title)
     ax.legend(loc="center left", fontsize=8, framealpha=0.9)
-    _save(fig, path)
+    return _save(fig, path)
 
 
-def figure7(result, planner_name, planner, path):
+def figure7(result, planner_name, planner, path=None):
     x_r, y_r = result.signal(f"{planner_name}.x_r"), result.signal(f"{planner_name}.y_r")
     limits = (x0, x1), (y0, y1) = _limits(planner, (x_r, y_r))
     gx, gy = np.meshgrid(np.linspace(x0, x1, 25), np.linspace(y0, y1, 25))
     rho = np.array([field(planner.sources, a, b) for a, b in zip(gx.ravel(), gy.ravel())])
     norm = np.hypot(rho[:, 0], rho[:, 1])
     norm[norm == 0] = np.nan
-    fig, ax = plt.subplots(figsize=(6.4, 6.4))
+    fig, ax = _new(6.4, 6.4)
     ax.quiver(gx.ravel(), gy.ravel(), rho[:, 0] / norm, rho[:, 1] / norm, color="0.55", angles="xy",
               scale_units="xy", scale=1.8 / ((x1 - x0) / 25), width=0.003)
     ax.plot(x_r, y_r, "b-", lw=1.8, label="reference trajectory $(x_r, y_r)$")
-    _finish_plane(fig, ax, planner, limits, "Fig. 7: vector field and reference trajectory", path)
+    return _finish_plane(fig, ax, planner, limits, "Fig. 7: vector field and reference trajectory", path)
 
 
-def figure8(result, planner_name, plant_name, planner, path):
+def figure8(result, planner_name, plant_name, planner, path=None):
     x_r, y_r = result.signal(f"{planner_name}.x_r"), result.signal(f"{planner_name}.y_r")
     x, y = result.signal(f"{plant_name}.x"), result.signal(f"{plant_name}.y")
-    fig, ax = plt.subplots(figsize=(6.4, 6.4))
+    fig, ax = _new(6.4, 6.4)
     ax.plot(x_r, y_r, "k:", lw=2.0, label="reference trajectory")
     ax.plot(x, y, "b-", lw=1.2, label="actual trajectory")
-    _finish_plane(fig, ax, planner, _limits(planner, (x_r, y_r), (x, y)),
+    return _finish_plane(fig, ax, planner, _limits(planner, (x_r, y_r), (x, y)),
                   "Fig. 8: reference and actual trajectory", path)
 
 
-def figure_control(result, column, number, label, path):
-    fig, ax = plt.subplots(figsize=(7.2, 3.6))
-    ax.step(result.times, result.signal(column), where="pre", lw=1.0, color="b")
-    ax.set(xlabel="t [s]", ylabel=label, xlim=(result.times[0], result.times[-1]),
+def figure_control(result, column, number, label, path=None):
+    """Fig. 9 or 10: ``column``, the plant's input ``label`` (unit 1), versus time.
+
+    Steps ending at each row's time: row k + 1 holds what the block output over [t_k, t_k+1]
+    (docs/cosimulation.md).
+    """
+    fig, ax = _new(7.2, 3.6)
+    ax.plot(result.times, result.signal(column), drawstyle="steps-pre", lw=1.0, color="b", label=column)
+    ax.set(xlabel="t [s]", ylabel=f"{label} [-]", xlim=(result.times[0], result.times[-1]),
            title=f"Fig. {number}: control signal {label} versus time")
     ax.grid(True, lw=0.4, alpha=0.6)
     fig.tight_layout()
-    _save(fig, path)
+    return _save(fig, path)
 
 
-def write_figures(result, out_dir):
-    """Write the figures the system's roles allow; returns the paths written."""
+def draw_figures(result):
+    """The figures the system's roles allow: ``{key of FIGURES: Figure}``, in the order of FIGURES."""
     planner_name, plant_name = result.element_of_model("wmr_planner"), result.element_of_model("wmr_plant")
-    written = []
+    figures = {}
     if planner_name:
         planner = core_parameters(result.parameters[planner_name])
-        figure7(result, planner_name, planner, out_dir / FIGURES["fig7"])
-        written.append(out_dir / FIGURES["fig7"])
+        figures["fig7"] = figure7(result, planner_name, planner)
         if plant_name:
-            figure8(result, planner_name, plant_name, planner, out_dir / FIGURES["fig8"])
-            written.append(out_dir / FIGURES["fig8"])
+            figures["fig8"] = figure8(result, planner_name, plant_name, planner)
     if plant_name:
         for number, plant_input, key in ((9, "u1", "fig9"), (10, "u2", "fig10")):
             source = _source_of(result, f"{plant_name}.{plant_input}")
             if source:
-                figure_control(result, source, number, plant_input, out_dir / FIGURES[key])
-                written.append(out_dir / FIGURES[key])
+                figures[key] = figure_control(result, source, number, plant_input)
+    return figures
+
+
+def write_figures(result, out_dir):
+    """Write the figures the system's roles allow; returns the paths written."""
+    written = []
+    for key, fig in draw_figures(result).items():
+        _save(fig, out_dir / FIGURES[key])
+        written.append(out_dir / FIGURES[key])
     return written
