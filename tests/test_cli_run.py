@@ -11,6 +11,7 @@ import termios
 import numpy as np
 import pytest
 from matplotlib.image import imread
+from published import PAPER_CASE, RESULTS_HEADER
 
 from wmr_cosim.orchestrator.results import read_results_csv
 
@@ -37,8 +38,11 @@ def test_paper_case_from_scratch(paper_run):
     for name in ["results.csv", "summary.json", "fmus/paper_case.ssp", "fmus/wmr_pifc.fmu"] + FIGURES:
         assert (out / name).is_file(), name
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["final_distance_to_goal"] < 0.05 and summary["max_tracking_error"] < 0.3
+    for key, (published, half_digit) in PAPER_CASE.items():
+        assert abs(summary[key] - published) <= half_digit, key
     assert f"final distance to goal {summary['final_distance_to_goal']:.4f} m" in r.stdout
+    with open(out / "results.csv", encoding="utf-8", newline="") as f:
+        assert f.readline() == RESULTS_HEADER
     times, columns, data = read_results_csv(out / "results.csv")
     assert times[0] == 0.0 and times[-1] == 1200.0 and len(times) == 12001
     assert columns[:2] == ["planner.x_r", "planner.y_r"]
@@ -82,11 +86,11 @@ def test_a_diverging_run_exits_3_with_one_line_and_no_result(paper_run, tmp_path
     assert r.returncode == 3
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in r.stderr
-    assert lines[0].startswith("wmr-cosim run: simulation failed: planner: fmi2DoStep at t = 1")
+    assert lines[0].startswith("wmr-cosim run: simulation failed: planner: fmi2DoStep at t = 14.5 s failed: ")
     assert "exceeds max_tracking_error = 5 m" in lines[0]
     assert not (tmp_path / "results.csv").exists() and not (tmp_path / "summary.json").exists()
     failure = json.loads((tmp_path / "failure.json").read_text())
-    assert failure["status"] == "failed" and 10 < failure["last_time"] < 20
+    assert failure["status"] == "failed" and failure["last_time"] == pytest.approx(14.6)
 
 
 @pytest.mark.parametrize("args, message", [

@@ -4,6 +4,7 @@ import math
 from dataclasses import replace
 
 import pytest
+from published import DIVERGENCE, DIVERGENCE_TOLERANCE
 
 from wmr_cosim.core.closed_loop import paper_case_setup, simulate_closed_loop
 from wmr_cosim.core.errors import TrackingError
@@ -27,15 +28,15 @@ def test_paper_case_reaches_the_goal(mode):
     assert error < 0.3
 
 
-def test_small_eps_diverges_as_measured_in_spec_section_3():
-    """eps = 0.05 m: the tracking error passes 1 m near t = 10 s and 10 m near t = 19 s."""
+def test_small_eps_diverges_as_published():
+    """eps = 0.05 m: the tracking error passes 1 m at t = 10.0 s and 10 m at 18.3 s (docs/cosimulation.md)."""
     setup = paper_case_setup()
     setup.planner = replace(setup.planner, eps_x=0.05, eps_y=0.05, max_tracking_error=1e6)
     times, signals = simulate_closed_loop(setup, 30.0, 0.1)
     error = [math.hypot(a, b) for a, b in zip(signals["planner.e_x"], signals["planner.e_y"])]
     first = lambda bound: next(t for t, e in zip(times, error) if e > bound)  # noqa: E731
-    assert 8.0 < first(1.0) < 12.0
-    assert 16.0 < first(10.0) < 21.0
+    for bound, published in DIVERGENCE.items():
+        assert first(bound) == pytest.approx(published, abs=DIVERGENCE_TOLERANCE), bound
 
 
 def test_divergence_stops_the_run():

@@ -71,11 +71,13 @@ def test_bad_values_are_refused(kwargs, message):
         development_steps(**args)
 
 
-@pytest.mark.parametrize("module", ["tuning", "fig5", "sensitivity", "loops"])
+# Every module with an Examples section (grep -rl ">>>" wmr_cosim); loops has none.
+@pytest.mark.parametrize("module", ["design.tuning", "design.fig5", "design.sensitivity", "core.eso_tuning"])
 def test_docstring_examples_hold(module):
     """The Examples sections a notebook user copies must give what they show."""
     import doctest
     import importlib
 
-    result = doctest.testmod(importlib.import_module(f"wmr_cosim.design.{module}"), optionflags=doctest.ELLIPSIS)
+    result = doctest.testmod(importlib.import_module(f"wmr_cosim.{module}"), optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0  # a module whose examples were lost would pass on nothing
     assert result.failed == 0

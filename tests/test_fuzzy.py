@@ -1,6 +1,7 @@
 """Fuzzy block: Table I, membership functions (Fig. 6), MAX-MIN and centre of gravity."""
 
 import itertools
+import math
 
 import pytest
 
@@ -95,3 +96,28 @@ def test_singleton_order_is_enforced(m, n, p):
 
 def test_term_names():
     assert OUTPUT_TERMS == ("NB", "NM", "NS", "ZE", "PS", "PM", "PB")
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_saturation_at_plus_minus_B_on_both_sides(sign):
+    """Fig. 6: at +-B the outer term has membership 1, and stays 1 beyond; just inside it shares with
+    its neighbour.  The same for the block: e = B_e, de = B_de fire (PB, PB) alone, output p B_du."""
+    B = 0.3
+    outer, inner = (4, 3) if sign > 0 else (0, 1)
+    at = sign * B
+    beyond = math.nextafter(at, sign * math.inf)
+    inside = at * (1 - 1e-9)
+    for value in (at, beyond, 10 * at):
+        mu = input_memberships(value, B)
+        assert mu[outer] == 1.0 and sum(mu) == 1.0, value
+    mu = input_memberships(inside, B)
+    assert 0.0 < mu[inner] < 1e-8 and mu[outer] == pytest.approx(1.0 - mu[inner], rel=1e-15)
+    fc = block(0.8, 1.2, 1.4)
+    B_de = TUNING.B_de
+    corner = sign * 1.4 * TUNING.B_du  # Table I (PB, PB) = PB, (NB, NB) = NB
+    assert fc(at, sign * B_de) == pytest.approx(corner, rel=1e-15)
+    assert fc(beyond, math.nextafter(sign * B_de, sign * math.inf)) == pytest.approx(corner, rel=1e-15)
+    assert fc(100 * at, 100 * sign * B_de) == pytest.approx(corner, rel=1e-15)
+    assert 0 < abs(corner) - abs(fc(inside, sign * B_de * (1 - 1e-9))) < 1e-8 * abs(corner)
+    # e saturated alone, de on ZE: rule (PB, ZE) = PM, (NB, ZE) = NM
+    assert fc(at, 0.0) == fc(10 * at, 0.0) == pytest.approx(sign * 1.2 * TUNING.B_du, rel=1e-15)

@@ -1,5 +1,6 @@
 """The orchestrator on the paper-case SSP: equivalence with the in-process loop, algorithms, checks, files."""
 
+import csv
 import json
 import math
 import shutil
@@ -8,6 +9,7 @@ import zipfile
 
 import numpy as np
 import pytest
+from published import DIVERGENCE, DIVERGENCE_TOLERANCE, PAPER_CASE, RESULTS_HEADER
 
 from wmr_cosim.core.errors import SimulationError, UserError
 from wmr_cosim.orchestrator.master import Execution
@@ -113,12 +115,18 @@ def test_bad_settings_are_user_errors(paper_ssp, kwargs, message):
 
 def test_divergence_stops_the_run_with_time_and_error(paper_ssp):
     """docs/cosimulation.md: eps = 0.05 m makes the outer loop diverge; the planner stops it."""
-    with pytest.raises(SimulationError, match=r"planner: fmi2DoStep at t = 1\d(\.\d)? s failed: tracking error "
-                                              r"[\d.]+ m at t = 1\d(\.\d)? s exceeds max_tracking_error = 5 m") as e:
+    # the sample at 14.5 s, between the published 1 m at 10.0 s and 10 m at 18.3 s (tests/published.py)
+    with pytest.raises(SimulationError, match=r"^planner: fmi2DoStep at t = 14\.5 s failed: tracking error "
+                                              r"5\.097 m at t = 14\.5 s exceeds max_tracking_error = 5 m") as e:
         simulate_ssp(paper_ssp, overrides=["planner.eps_x=0.05", "planner.eps_y=0.05"])
     partial = e.value.partial
-    assert 10.0 < partial.times[-1] < 20.0
+    assert partial.times[-1] == pytest.approx(14.6)  # the failed step's row is kept: its cause may be there
     assert np.isfinite(partial.data).all()
+    error = np.hypot(partial.signal("planner.e_x"), partial.signal("planner.e_y"))
+    for bound, published in DIVERGENCE.items():
+        if bound < 5.0:
+            first = partial.times[np.argmax(error > bound)]
+            assert first == pytest.approx(published, abs=DIVERGENCE_TOLERANCE)
 
 
 def test_a_signal_past_the_bound_stops_the_run(paper_ssp):
@@ -138,6 +146,12 @@ def test_a_non_finite_signal_stops_the_run_naming_it(paper_ssp):
 def test_results_files(runs, tmp_path):
     r = runs["gauss-seidel", False]
     summary = write_results(r, tmp_path, "paper_case.ssp")
+    with open(tmp_path / "results.csv", encoding="utf-8", newline="") as f:
+        assert f.readline() == RESULTS_HEADER  # as raw text, not through the project's reader
+        rows = list(csv.reader(f))
+    table = np.array(rows, dtype=float)
+    np.testing.assert_array_equal(table[:, 0], r.times)
+    np.testing.assert_array_equal(table[:, 1:], r.data)
     times, columns, data = read_results_csv(tmp_path / "results.csv")
     assert columns == r.columns and columns[0] == "planner.x_r" and "disturbance.d2" in columns
     np.testing.assert_array_equal(times, r.times)
@@ -148,7 +162,14 @@ def test_results_files(runs, tmp_path):
                 "algorithm"):
         assert key in on_disk
     assert on_disk["steps"] == 12000 and on_disk["algorithm"] == "gauss-seidel"
-    assert on_disk["final_distance_to_goal"] < 0.05
+    # the summary's figures, computed here from the columns, and as published
+    error = np.hypot(r.signal("planner.e_x"), r.signal("planner.e_y"))
+    expected = {"final_distance_to_goal": math.hypot(r.signal("plant.x")[-1] - 1.0, r.signal("plant.y")[-1] - 11.0),
+                "max_tracking_error": error.max(), "rms_tracking_error": math.sqrt(np.mean(error**2))}
+    for key, value in expected.items():
+        assert on_disk[key] == pytest.approx(value, rel=1e-12), key
+        published, half_digit = PAPER_CASE[key]
+        assert abs(on_disk[key] - published) <= half_digit, key
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results.csv", "summary.json"]
 
 

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from published import PAPER_CASE
 from wmr_cosim.orchestrator.results import tracking_metrics
 
 REFERENCE = Path(__file__).parent / "data" / "paper_case_ref.csv"
@@ -39,8 +40,7 @@ PATH_TOLERANCE = 1e-7
 MEASURED = {"final_distance_to_goal": 0.005078, "max_tracking_error": 0.115042, "rms_tracking_error": 0.074296}
 MEASURED_TOLERANCE = 2e-6  # the 6 decimals kept, plus margin
 # The figures as docs/cosimulation.md and the README print them, to their last printed digit.
-PUBLISHED = {"final_distance_to_goal": (0.0051, 5e-5), "max_tracking_error": (0.115, 5e-4),
-             "rms_tracking_error": (0.074, 5e-4)}
+PUBLISHED = PAPER_CASE
 
 
 def read_reference():

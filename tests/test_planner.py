@@ -107,3 +107,30 @@ def test_off_line_and_on_line_references_give_the_same_samples(increment):
         b = off_line.step(0.1 * k, x_r, y_r, 0.4)
         assert a == b and (on_line.x_r, on_line.y_r) == (off_line.x_r, off_line.y_r)
     assert (off_line.x_r, off_line.y_r) == (P.x_goal, P.y_goal)
+
+
+# Exactly representable errors around eps = 0.25 m from the start (10, 1): 10 - 9.75 is 0.25 exactly,
+# and 2^-40 (2^-42 near y = 1) is a whole number of ulps of the pose, so e lands just above eps.
+EPS = 0.25
+ABOVE = {"x": 2.0**-40, "y": 2.0**-42}
+
+
+@pytest.mark.parametrize("axis", ["x", "y"])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_eps_boundary_of_3_and_4_on_both_sides(axis, sign):
+    """|e| <= eps takes the increment (3), (4) (at eps exactly too); |e| > eps the correction e / h."""
+    params = PlannerParameters(eps_x=EPS, eps_y=EPS, increment=INCREMENT_FORWARD)
+    (x0, y0), (x1, y1) = reference_points(1, params)
+    increment = {"x": (x1 - x0) / 0.1, "y": (y1 - y0) / 0.1}
+    for excess, branch in ((0.0, "increment"), (ABOVE[axis], "correction")):
+        pose = {"x": x0, "y": y0}
+        pose[axis] = pose[axis] - sign * EPS - sign * excess
+        loop = OuterLoop(params)
+        _, _, v_r, theta_r, e_x, e_y = loop.step(0.0, pose["x"], pose["y"], 0.4)
+        e = {"x": e_x, "y": e_y}
+        assert e[axis] == sign * (EPS + excess)  # exact: the boundary is really met or passed
+        hat = dict(increment)
+        if branch == "correction":
+            hat[axis] = e[axis] / 0.1
+        assert v_r == pytest.approx(math.hypot(hat["x"], hat["y"]), rel=1e-12), branch
+        assert theta_r == pytest.approx(math.atan2(hat["y"], hat["x"]), rel=1e-12), branch
