@@ -1,6 +1,10 @@
 """Shared fixtures: the FMUs and the paper case built and run once per test session, and a small fmpy host
 with a message log."""
 
+import contextlib
+import io
+from types import SimpleNamespace
+
 import os
 
 # One OpenBLAS thread, set before numpy is first imported (pytest itself does not import it).
@@ -16,17 +20,36 @@ from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,  # noqa: E402
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
-from wmr_cosim.components.build import build_all  # noqa: E402
 from wmr_cosim.orchestrator.simulate import simulate_ssp  # noqa: E402
 from wmr_cosim.orchestrator.slave import extracted_fmu  # noqa: E402
 from wmr_cosim.ssp.paper_case import write_paper_case  # noqa: E402
 
 
 @pytest.fixture(scope="session")
-def fmu_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("fmus")
-    build_all(out)
-    return out
+def cli_build(tmp_path_factory):
+    """``wmr-cosim build --out DIR`` run in-process twice on an empty folder, once per session.
+
+    Returns ``folder``, and ``first`` and ``second``: each run's exit status and output lines.
+    Building is the most expensive setup of the suite (four FMUs, each with a compiled
+    loader), so this one build is also :func:`fmu_dir`.
+    """
+    from wmr_cosim.cli import main
+
+    folder = tmp_path_factory.mktemp("build") / "fmus"
+    runs = []
+    for _ in range(2):
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            status = main(["build", "--out", str(folder)])
+        runs.append(SimpleNamespace(status=status, lines=out.getvalue().splitlines()))
+    return SimpleNamespace(folder=folder, first=runs[0], second=runs[1])
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(cli_build):
+    """The four FMUs as ``wmr-cosim build`` writes them (and its paper_case.ssp beside them)."""
+    assert cli_build.first.status == 0, cli_build.first.lines
+    return cli_build.folder
 
 
 @pytest.fixture(scope="session")

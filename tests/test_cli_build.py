@@ -1,28 +1,34 @@
 """``wmr-cosim build``."""
 
-import subprocess
-import sys
+import pytest
 
 from wmr_cosim.cli import main
 
 
-def test_build_writes_the_four_fmus_then_keeps_them(tmp_path, capsys):
-    assert main(["build", "--out", str(tmp_path / "fmus")]) == 0
-    out = capsys.readouterr().out.splitlines()
+def test_build_writes_the_four_fmus_then_keeps_them(cli_build):
+    """The session's build (tests/conftest.py): two runs of the command on a folder that did not exist."""
+    folder = cli_build.folder
     names = ["wmr_plant", "wmr_pifc", "wmr_planner", "wmr_disturbance"]
-    assert out[:4] == [f"wrote {tmp_path / 'fmus' / n}.fmu" for n in names]
-    assert main(["build", "--out", str(tmp_path / "fmus")]) == 0
-    assert capsys.readouterr().out.splitlines()[:4] == [f"up to date {tmp_path / 'fmus' / n}.fmu" for n in names]
+    assert cli_build.first.status == 0
+    assert cli_build.first.lines[:4] == [f"wrote {folder / n}.fmu" for n in names]
+    assert cli_build.second.status == 0
+    assert cli_build.second.lines[:4] == [f"up to date {folder / n}.fmu" for n in names]
 
 
-def test_bad_output_folder_is_one_line_and_status_2(tmp_path):
+def test_bad_output_folder_is_one_line_and_status_2(tmp_path, capsys):
+    """In-process; a user error's status through the process: tests/test_cli_run.py."""
     f = tmp_path / "file"
     f.write_text("")
-    r = subprocess.run([sys.executable, "-m", "wmr_cosim", "build", "--out", str(f)], capture_output=True, text=True)
-    assert r.returncode == 2
-    assert r.stderr.strip().splitlines() == [f"wmr-cosim build: error: --out {f}: exists and is not a folder"]
-    r = subprocess.run([sys.executable, "-m", "wmr_cosim", "build"], capture_output=True, text=True)
-    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--out" in r.stderr
+    assert main(["build", "--out", str(f)]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [
+        f"wmr-cosim build: error: --out {f}: exists and is not a folder"]
+
+
+def test_build_without_out_is_one_line_and_status_2(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["build"])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and len(err.strip().splitlines()) == 1 and "--out" in err
 
 
 def test_an_internal_fault_exits_1_with_the_traceback(tmp_path, capsys, monkeypatch):

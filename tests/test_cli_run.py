@@ -1,4 +1,9 @@
-"""``wmr-cosim run`` as a user runs it: a real subprocess, files, exit status, messages."""
+"""``wmr-cosim run`` as a user runs it: files, exit status, messages.
+
+A real subprocess where the process is what is tested (the quick start from scratch, the exit
+status of a failed run and of a user error, a terminal); the rest calls the command line
+in-process (:func:`wmr_cosim.cli.main`), which is the same code without the interpreter's start.
+"""
 
 import fcntl
 import json
@@ -13,6 +18,7 @@ import pytest
 from matplotlib.image import imread
 from published import PAPER_CASE, RESULTS_HEADER
 
+from wmr_cosim.cli import main
 from wmr_cosim.orchestrator.results import read_results_csv
 
 FIGURES = ["fig7_vector_field.png", "fig8_trajectory.png", "fig9_u1.png", "fig10_u2.png"]
@@ -21,6 +27,16 @@ FIGURES = ["fig7_vector_field.png", "fig8_trajectory.png", "fig9_u1.png", "fig10
 def wmr(*args, **kwargs):
     return subprocess.run([sys.executable, "-m", "wmr_cosim", *map(str, args)], capture_output=True, text=True,
                           **kwargs)
+
+
+def wmr_here(capsys, *args):
+    """The command line in-process: ``(status, stdout, stderr)``, argparse's exits included."""
+    try:
+        status = main([str(a) for a in args])
+    except SystemExit as e:
+        status = e.code
+    out, err = capsys.readouterr()
+    return status, out, err
 
 
 @pytest.fixture(scope="module")
@@ -58,20 +74,21 @@ def test_figures_are_images(paper_run):
         assert image.shape == (*sizes[name], 4), name
 
 
-def test_second_run_reuses_the_build(paper_run):
+def test_second_run_reuses_the_build(paper_run, capsys):
     out, _ = paper_run
-    r = wmr("run", "--out", out, "--stop-time", 10, "--no-plots")
-    assert r.returncode == 0, r.stderr
-    assert "built" not in r.stdout
-    assert "100 steps of 0.1 s" in r.stdout
+    status, stdout, stderr = wmr_here(capsys, "run", "--out", out, "--stop-time", 10, "--no-plots")
+    assert status == 0, stderr
+    assert "built" not in stdout
+    assert "100 steps of 0.1 s" in stdout
 
 
-def test_in_process_gives_the_cosimulation_results(paper_run, tmp_path):
+def test_in_process_gives_the_cosimulation_results(paper_run, tmp_path, capsys):
     out, _ = paper_run
     ssp = out / "fmus" / "paper_case.ssp"
     for folder, extra in (("cosim", []), ("in_process", ["--in-process"])):
-        r = wmr("run", ssp, "--out", tmp_path / folder, "--stop-time", 300, "--no-plots", "--quiet", *extra)
-        assert r.returncode == 0 and r.stdout == "", r.stderr
+        status, stdout, stderr = wmr_here(capsys, "run", ssp, "--out", tmp_path / folder, "--stop-time", 300,
+                                          "--no-plots", "--quiet", *extra)
+        assert status == 0 and stdout == "", stderr
     _, columns_a, a = read_results_csv(tmp_path / "cosim" / "results.csv")
     _, columns_b, b = read_results_csv(tmp_path / "in_process" / "results.csv")
     assert columns_a == columns_b and a.shape == (3001, len(columns_a))
@@ -102,24 +119,33 @@ def test_a_diverging_run_exits_3_with_one_line_and_no_result(paper_run, tmp_path
     (["run", "{ssp}", "--out", "{tmp}", "--order", "plant,planner"], "must name every element once"),
     (["run", "{ssp}", "--out", "{tmp}", "--step", "0.2"], "step size 0.2 s differs from planner.h = 0.1 s"),
 ])
-def test_user_errors_exit_2_with_one_line(paper_run, tmp_path, args, message):
+def test_user_errors_exit_2_with_one_line(paper_run, tmp_path, args, message, capsys, monkeypatch):
     out, _ = paper_run
     args = [a.format(tmp=tmp_path / "o", ssp=out / "fmus" / "paper_case.ssp") for a in args]
-    r = wmr(*args, cwd=tmp_path)
-    assert r.returncode == 2, r.stderr
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], r.stderr
+    monkeypatch.chdir(tmp_path)
+    status, _, stderr = wmr_here(capsys, *args)
+    assert status == 2, stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], stderr
     assert not (tmp_path / "o" / "results.csv").exists()
 
 
+def test_a_user_error_is_the_exit_status_of_the_process(tmp_path):
+    r = wmr("run", "missing.ssp", "--out", tmp_path / "o", cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "missing.ssp" in lines[0] and "Traceback" not in r.stderr, r.stderr
+    assert r.stdout == "" and not (tmp_path / "o" / "results.csv").exists()
+
+
 @pytest.mark.parametrize("command", ["build", "run", "tune", "design", "sensitivity"])
-def test_every_subcommand_has_help(command):
-    r = wmr(command, "--help")
-    assert r.returncode == 0 and "usage: wmr-cosim " + command in r.stdout
+def test_every_subcommand_has_help(command, capsys):
+    status, stdout, _ = wmr_here(capsys, command, "--help")
+    assert status == 0 and "usage: wmr-cosim " + command in stdout
 
 
 def test_progress_bar_on_a_terminal(paper_run, tmp_path):
-    """stderr a terminal: a progress bar; the same run with --quiet prints nothing at all."""
+    """stderr a terminal: a progress bar (with --quiet nothing at all: the test below)."""
     out, _ = paper_run
     ssp = out / "fmus" / "paper_case.ssp"
     controller, terminal = os.openpty()
@@ -141,5 +167,8 @@ def test_progress_bar_on_a_terminal(paper_run, tmp_path):
         os.close(controller)
     assert r.returncode == 0
     assert b"co-simulation" in shown and b"step" in shown
-    quiet = wmr("run", ssp, "--out", tmp_path, "--no-plots", "--stop-time", 10, "--quiet")
-    assert quiet.returncode == 0 and quiet.stdout == "" and quiet.stderr == ""
+
+def test_quiet_prints_nothing_at_all(paper_run, tmp_path, capsys):
+    out, _ = paper_run
+    assert wmr_here(capsys, "run", out / "fmus" / "paper_case.ssp", "--out", tmp_path, "--no-plots",
+                    "--stop-time", 10, "--quiet") == (0, "", "")

@@ -72,13 +72,19 @@ def test_tune_refuses_bad_values_on_one_line(capsys, change, fragments):
     assert_one_line_error(*run(capsys, argv), *fragments)
 
 
+def finished(process, timeout=60):
+    out, err = process.communicate(timeout=timeout)
+    return subprocess.CompletedProcess(process.args, process.returncode, out, err)
+
+
 def test_tune_as_a_real_process():
-    done = subprocess.run([sys.executable, "-m", "wmr_cosim", *PAPER_TUNE, "--json"], cwd=ROOT,
-                          capture_output=True, text=True, timeout=60)
+    # the two processes side by side: each spends most of its second importing python-control
+    started = [subprocess.Popen([sys.executable, "-m", "wmr_cosim", *argv], cwd=ROOT, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+               for argv in (PAPER_TUNE + ["--json"], PAPER_TUNE[:1] + ["--beta", "25"] + PAPER_TUNE[3:])]
+    done, bad = (finished(p) for p in started)
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["B_de"] == pytest.approx(0.3 * 0.2 / 7.9)
-    bad = subprocess.run([sys.executable, "-m", "wmr_cosim", *PAPER_TUNE[:1], "--beta", "25", *PAPER_TUNE[3:]],
-                         cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2
     assert bad.stdout == "" and len(bad.stderr.strip().splitlines()) == 1
     assert "beta = 25 is not allowed" in bad.stderr

@@ -70,13 +70,20 @@ def assert_refused(capsys, out, args, status, *culprits):
 # -- altered archives ---------------------------------------------------------------------------
 
 
+# Deflate level of the altered copies: each is read once, and level 1 writes them twice as fast
+# as the default 6 (a rewritten SSP in 36 ms, not 72; 600 MiB of zeros in 1 s, not 2).
+FAST = 1
+
+
 def rewrite_zip(source, target, edit):
-    """Copy the zip ``source`` to ``target`` through ``edit(info, data, archive) -> (info, data) or None``."""
-    with zipfile.ZipFile(source) as z, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as out:
+    """Copy the zip ``source`` to ``target`` through ``edit(info, data, archive) -> (info, data) or None``.
+
+    Each member keeps its compression method (deflated ones at level :data:`FAST`)."""
+    with zipfile.ZipFile(source) as z, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED, compresslevel=FAST) as out:
         for info in z.infolist():
             kept = edit(info, z.read(info), out)
             if kept is not None:
-                out.writestr(*kept)
+                out.writestr(*kept, compresslevel=FAST)
     return target
 
 
@@ -94,10 +101,9 @@ def in_fmu(fmu, edit):
 
 
 def write_zeros(archive, name, size):
-    """A member of ``size`` zero bytes, written in chunks (it compresses about 1000 times)."""
-    info = zipfile.ZipInfo(name)
-    info.compress_type = zipfile.ZIP_DEFLATED
-    with archive.open(info, "w", force_zip64=True) as f:
+    """A member of ``size`` zero bytes, written in chunks, deflated at the archive's level :data:`FAST`
+    (it compresses about 230 times)."""
+    with archive.open(name, "w", force_zip64=True) as f:
         for _ in range(size // 2**22):
             f.write(bytes(2**22))
 

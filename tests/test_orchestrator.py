@@ -3,6 +3,7 @@
 import csv
 import json
 import math
+import re
 import shutil
 import sys
 import zipfile
@@ -113,13 +114,20 @@ def test_bad_settings_are_user_errors(paper_ssp, kwargs, message):
         simulate_ssp(paper_ssp, **kwargs)
 
 
-def test_divergence_stops_the_run_with_time_and_error(paper_ssp):
+@pytest.fixture(scope="module")
+def diverged(paper_ssp):
+    """The SimulationError of the paper case with eps = 0.05 m (docs/cosimulation.md), run once."""
+    with pytest.raises(SimulationError) as e:
+        simulate_ssp(paper_ssp, overrides=["planner.eps_x=0.05", "planner.eps_y=0.05"])
+    return e.value
+
+
+def test_divergence_stops_the_run_with_time_and_error(diverged):
     """docs/cosimulation.md: eps = 0.05 m makes the outer loop diverge; the planner stops it."""
     # the sample at 14.5 s, between the published 1 m at 10.0 s and 10 m at 18.3 s (tests/published.py)
-    with pytest.raises(SimulationError, match=r"^planner: fmi2DoStep at t = 14\.5 s failed: tracking error "
-                                              r"5\.097 m at t = 14\.5 s exceeds max_tracking_error = 5 m") as e:
-        simulate_ssp(paper_ssp, overrides=["planner.eps_x=0.05", "planner.eps_y=0.05"])
-    partial = e.value.partial
+    assert re.match(r"^planner: fmi2DoStep at t = 14\.5 s failed: tracking error 5\.097 m at t = 14\.5 s "
+                    r"exceeds max_tracking_error = 5 m", str(diverged)), str(diverged)
+    partial = diverged.partial
     assert partial.times[-1] == pytest.approx(14.6)  # the failed step's row is kept: its cause may be there
     assert np.isfinite(partial.data).all()
     error = np.hypot(partial.signal("planner.e_x"), partial.signal("planner.e_y"))
@@ -173,12 +181,10 @@ def test_results_files(runs, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results.csv", "summary.json"]
 
 
-def test_a_failed_run_keeps_earlier_results_and_writes_no_result(paper_ssp, runs, tmp_path):
+def test_a_failed_run_keeps_earlier_results_and_writes_no_result(paper_ssp, runs, diverged, tmp_path):
     write_results(runs["gauss-seidel", False], tmp_path, paper_ssp)
     before = (tmp_path / "results.csv").read_bytes(), (tmp_path / "summary.json").read_bytes()
-    with pytest.raises(SimulationError) as e:
-        simulate_ssp(paper_ssp, overrides=["planner.eps_x=0.05", "planner.eps_y=0.05"])
-    write_failure(e.value, tmp_path, paper_ssp)
+    write_failure(diverged, tmp_path, paper_ssp)
     assert ((tmp_path / "results.csv").read_bytes(), (tmp_path / "summary.json").read_bytes()) == before
     failure = json.loads((tmp_path / "failure.json").read_text())
     assert failure["status"] == "failed" and "max_tracking_error" in failure["error"]
@@ -302,8 +308,12 @@ def test_fmu_libraries_stay_loaded_and_are_reused(paper_ssp):
         folder = Path(extracted_fmu(fmu))
         assert Path(extracted_fmu(fmu)) == folder  # unpacked once per process
     library = str(folder / "binaries" / "linux64" / "wmr_pifc.so")
-    assert library in Path("/proc/self/maps").read_text()
+
+    def loaded():  # the executable mappings of every wmr_pifc.so: other tests may run other builds in-process
+        return [line.split()[-1] for line in Path("/proc/self/maps").read_text().splitlines()
+                if line.endswith("/wmr_pifc.so") and "r-xp" in line]
+
+    before = loaded()
+    assert before.count(library) == 1
     simulate_ssp(paper_ssp, stop_time=1)
-    maps = Path("/proc/self/maps").read_text()
-    assert library in maps
-    assert sum(1 for line in maps.splitlines() if line.endswith("/wmr_pifc.so") and "r-xp" in line) == 1
+    assert loaded() == before  # nothing loaded again, from this folder or another

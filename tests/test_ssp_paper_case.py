@@ -8,7 +8,7 @@ from fmpy.ssp.ssd import read_ssd
 from lxml import etree
 
 from wmr_cosim.cli import main
-from wmr_cosim.components.build import build_all, fmu_path
+from wmr_cosim.components.build import fmu_path
 from wmr_cosim.components.pifc_fmu import interface as pifc_interface
 from wmr_cosim.components.plant_fmu import interface as plant_interface
 from wmr_cosim.core import paper_case
@@ -29,9 +29,11 @@ FIG_3 = [
 
 
 @pytest.fixture(scope="module")
-def out(tmp_path_factory):
+def out(tmp_path_factory, fmu_dir):
+    """The session's FMUs copied into a folder of this module's own, where the SSP is written."""
     folder = tmp_path_factory.mktemp("paper_case")
-    build_all(folder)
+    for fmu in fmu_dir.glob("*.fmu"):
+        shutil.copy2(fmu, folder)
     assert write_paper_case(folder).built
     return folder
 
@@ -159,14 +161,15 @@ def test_missing_fmu_is_a_user_error(out, tmp_path):
     assert str(e.value) == f"{fmu_path(copy, 'planner')}: no such FMU; build the FMUs first (wmr-cosim build)"
 
 
-def test_build_command_writes_the_ssp_then_keeps_it(tmp_path, capsys):
-    assert main(["build", "--out", str(tmp_path)]) == 0
-    lines = capsys.readouterr().out.splitlines()
+def test_build_command_writes_the_ssp_then_keeps_it(cli_build):
+    """The session's build (tests/conftest.py): two runs of the command on a folder that did not exist."""
+    folder, lines = cli_build.folder, cli_build.first.lines
+    assert cli_build.first.status == 0
     assert sum(line.endswith((".fmu", ".ssp")) for line in lines) == 5
-    assert lines[-1] == f"wrote {tmp_path / 'paper_case.ssp'}"
-    assert read_structure(tmp_path / "paper_case.ssp") == paper_case_structure()
-    assert main(["build", "--out", str(tmp_path)]) == 0
-    assert capsys.readouterr().out.splitlines()[-1] == f"up to date {tmp_path / 'paper_case.ssp'}"
+    assert lines[-1] == f"wrote {folder / 'paper_case.ssp'}"
+    assert read_structure(folder / "paper_case.ssp") == paper_case_structure()
+    assert cli_build.second.status == 0
+    assert cli_build.second.lines[-1] == f"up to date {folder / 'paper_case.ssp'}"
 
 
 def test_build_help_mentions_the_ssp(capsys):

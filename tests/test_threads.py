@@ -43,7 +43,22 @@ def paper_ssp(fmu_dir):
     return write_paper_case(fmu_dir).path
 
 
-@pytest.mark.parametrize("attempt", range(3))
-def test_two_threads_in_a_fresh_process_give_the_sequential_results(paper_ssp, attempt):
-    r = subprocess.run([sys.executable, "-c", SCRIPT, str(paper_ssp)], capture_output=True, text=True, timeout=120)
+ATTEMPTS = 3
+
+
+@pytest.fixture(scope="module")
+def attempts(paper_ssp):
+    """The tries, each in a fresh process, started together (the machine's cores take them side by side)."""
+    processes = [subprocess.Popen([sys.executable, "-c", SCRIPT, str(paper_ssp)], stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True) for _ in range(ATTEMPTS)]
+    done = []
+    for p in processes:
+        out, err = p.communicate(timeout=120)
+        done.append(subprocess.CompletedProcess(p.args, p.returncode, out, err))
+    return done
+
+
+@pytest.mark.parametrize("attempt", range(ATTEMPTS))
+def test_two_threads_in_a_fresh_process_give_the_sequential_results(attempts, attempt):
+    r = attempts[attempt]
     assert r.returncode == 0 and r.stdout == "same\n", r.stderr[-2000:]

@@ -1,8 +1,6 @@
 """``wmr-cosim validate``: what build makes passes, and each kind of broken copy is named with its file."""
 
 import json
-import subprocess
-import sys
 import zipfile
 from pathlib import Path
 
@@ -17,7 +15,8 @@ def rewrite(source, target, drop=(), replace=None, add=None):
     """A copy of the zip ``source`` at ``target`` without ``drop``, with members replaced or added
     (``replace``: member -> function of its text, ``add``: member -> bytes)."""
     replace, add = replace or {}, add or {}
-    with zipfile.ZipFile(source) as z, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as out:
+    # level 1: the copy is read once, and the default level 6 only makes it slower to write
+    with zipfile.ZipFile(source) as z, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as out:
         for name in z.namelist():
             if name in drop or any(name.startswith(d) for d in drop if d.endswith("/")):
                 continue
@@ -250,17 +249,22 @@ def test_paths_that_are_no_artefacts_exit_2_with_one_line_each(tmp_path, fmu_dir
     assert len(out) == 1 and out[0].startswith(f"{fmu_path(fmu_dir, 'plant')}:")  # the good path is still checked
 
 
-def test_command_line(fmu_dir, tmp_path):
+def test_command_line(fmu_dir, tmp_path, capsys):
+    """In-process; the exit status through the process is tested on `run` (tests/test_cli_run.py)."""
     complete = with_loader(fmu_path(fmu_dir, "plant"), tmp_path / "wmr_plant.fmu", config=LOADER)
-    r = subprocess.run([sys.executable, "-m", "wmr_cosim", "validate", str(complete)], capture_output=True, text=True)
-    assert (r.returncode, r.stderr) == (0, "")
+    assert main(["validate", str(complete)]) == 0
+    r = capsys.readouterr()
+    assert r.err == ""
     recorded = LOADER["libpython"]
     here = "present here" if Path(recorded).is_file() else "not on this machine"
-    assert r.stdout == (f"{complete}: OK (FMI 2.0 co-simulation FMU wmr_plant, 4 inputs, 6 outputs, 10 parameters; "
+    assert r.out == (f"{complete}: OK (FMI 2.0 co-simulation FMU wmr_plant, 4 inputs, 6 outputs, 10 parameters; "
                         f"in a host without Python it loads $WMR_COSIM_LIBPYTHON, else {recorded} ({here}), "
                         "else libpython3.11.so.1.0 from the dynamic linker's path)\n")
-    r = subprocess.run([sys.executable, "-m", "wmr_cosim", "validate", str(tmp_path / "nothing.ssp")],
-                       capture_output=True, text=True)
-    assert (r.returncode, r.stdout, len(r.stderr.splitlines())) == (2, "", 1)
-    r = subprocess.run([sys.executable, "-m", "wmr_cosim", "validate", "--help"], capture_output=True, text=True)
-    assert r.returncode == 0 and "No FMU code runs" in r.stdout
+
+
+def test_command_line_refusal_and_help(tmp_path, capsys):
+    status, out, err = run(capsys, tmp_path / "nothing.ssp")
+    assert (status, out, len(err)) == (2, [], 1)
+    with pytest.raises(SystemExit) as e:
+        main(["validate", "--help"])
+    assert e.value.code == 0 and "No FMU code runs" in capsys.readouterr().out
