@@ -1,5 +1,6 @@
 """``wmr-cosim validate``: what build makes passes, and each kind of broken copy is named with its file."""
 
+import io
 import json
 import zipfile
 from pathlib import Path
@@ -49,6 +50,33 @@ def with_loader(source, target, config=None, library=True):
     if config is not None:
         add[LOADER_CONFIG] = json.dumps(config).encode()
     return rewrite(source, target, drop=(library_member, LOADER_CONFIG), add=add)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def fmpy_validation_once_per_content():
+    """fmpy's validation of an FMU (schema, variable names: about 40 ms) once per distinct FMU content.
+
+    Most tests here break one thing of the paper-case SSP and validate all of it, so fmpy checked
+    the same four FMUs about 60 times.  Its answer is a function of the FMU's bytes alone: keyed by
+    a hash of them, every FMU a test alters is still checked by fmpy, and every report is the one
+    fmpy gives.
+    """
+    import hashlib
+
+    import wmr_cosim.validation as validation
+
+    original, answers = validation.fmpy_validate_fmu, {}
+
+    def validate_once(fmu):
+        data = fmu.getvalue() if isinstance(fmu, io.BytesIO) else Path(fmu).read_bytes()
+        key = hashlib.sha256(data).hexdigest()
+        if key not in answers:
+            answers[key] = original(fmu)
+        return list(answers[key])
+
+    validation.fmpy_validate_fmu = validate_once
+    yield
+    validation.fmpy_validate_fmu = original
 
 
 LOADER = {"libpython": "/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0", "python": "/usr/bin/python3.11"}
