@@ -57,7 +57,7 @@ def test_a_signal_while_the_files_are_written_leaves_all_the_earlier_ones(paper_
     def figure_then_signal(*args):  # fig9 is written; the signal comes as fig10 is drawn
         if args[2] == 10:
             os.kill(os.getpid(), signum)
-        real_figure(*args)
+        return real_figure(*args)
 
     def stage(self, path, tmp):
         staged.append(path.name)
