@@ -164,7 +164,8 @@ def test_without_any_python_the_fmu_says_what_it_needs(c_host, unpack, tmp_path)
     variables = [(v.valueReference, v.name, v.type, v.causality) for v in plant.md.modelVariables]
     work = tmp_path / "work"
     work.mkdir()
-    loader.compile_loader("wmr_plant", variables, plant.dir / "binaries" / "linux64" / "wmr_plant.so", gone, work)
+    loader.compile_loader("wmr_plant", variables, plant.dir / "binaries" / "linux64" / "wmr_plant.so", gone, work,
+                          plant.md.guid)
     done = run_host(c_host, plant, 0.1, 2, ("x",))
     assert done.returncode == 2
     assert "no Python interpreter for this FMU" in done.stderr

@@ -173,8 +173,8 @@ ARCHIVE_CASES = [
      ["'resources/wmr_cosim_build.json'", "symbolic link"]),
     ("FIFO member", special("resources/plant.ssv", stat.S_IFIFO), [], ["'resources/plant.ssv'", "FIFO"]),
     ("device member", special("resources/plant.ssv", stat.S_IFCHR), [], ["'resources/plant.ssv'", "device"]),
-    ("symbolic link inside an FMU", in_fmu(PIFC, special("resources/wmr_pifc.py", stat.S_IFLNK, b"/etc/passwd")),
-     [], ["wmr_pifc.fmu", "'resources/wmr_pifc.py'", "symbolic link"]),
+    ("symbolic link inside an FMU", in_fmu(PIFC, special("resources/slavemodule.txt", stat.S_IFLNK, b"/etc/passwd")),
+     [], ["wmr_pifc.fmu", "'resources/slavemodule.txt'", "symbolic link"]),
     ("FMU without its binary", in_fmu(PIFC, dropping("binaries/linux64")), [],
      ["wmr_pifc.fmu", "no binary", "binaries/linux64/wmr_pifc.so"]),
     ("FMU whose binary is no library", in_fmu(PIFC, replacing("binaries/linux64/wmr_pifc.so", lambda d: b"\0" * 64)),
@@ -220,8 +220,10 @@ def test_members_nothing_refers_to_are_not_unpacked(paper_ssp, tmp_path, capsys)
 ])
 def test_an_fmu_whose_python_fails_at_import_is_refused_with_its_message(paper_ssp, tmp_path, python, culprit):
     """In a fresh process: pythonfmu's interpreter keeps the modules an earlier instance imported."""
-    ssp = rewrite_zip(paper_ssp, tmp_path / "bad.ssp", in_fmu(PIFC, replacing("resources/wmr_pifc.py",
-                                                                              lambda d: python + d)))
+    def before_the_entry_module(info, data, _):  # pythonfmu's slave module, the one .py at the top of resources
+        entry = info.filename.startswith("resources/") and info.filename.count("/") == 1 and info.filename.endswith(".py")
+        return info, python + data if entry else data
+    ssp = rewrite_zip(paper_ssp, tmp_path / "bad.ssp", in_fmu(PIFC, before_the_entry_module))
     r = subprocess.run([sys.executable, "-m", "wmr_cosim", "run", str(ssp), "--out", str(tmp_path / "o"),
                         "--stop-time", "1"], capture_output=True, text=True)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr

@@ -226,7 +226,9 @@ for absent in ("wmr_cosim", "numpy"):
     else:
         raise SystemExit(absent + " should not be importable here")
 mod = importlib.import_module({module!r})
-cls = [c for c in vars(mod).values() if isinstance(c, type) and c.__module__ == {module!r}][0]
+classes = {{c for c in vars(mod).values() if isinstance(c, type)}}  # the entry module holds the slave class only
+assert len(classes) == 1, classes
+cls = classes.pop()
 s = cls(instance_name="iso")
 s.setup_experiment(0.0)
 s.enter_initialization_mode()

@@ -3,11 +3,18 @@
 An FMU carries its own copy of the code it runs, so that it loads in any host with a
 Python 3 interpreter and nothing else installed: the slave module, the core math and
 the FMI glue (standard library and the pythonfmu files pythonfmu embeds itself).
-That copy travels as a package of its own name, ``_wmr_<component>``, not as
-``wmr_cosim``: a host that has wmr-cosim installed (our own orchestrator, a notebook)
-then still runs the FMU's code, and FMUs built by different versions do not mix.
-The shipped modules import each other relatively; only the slave module's imports of
-``wmr_cosim`` are renamed when it is staged.
+That copy travels as a package whose name is unique to its content,
+``_wmr_<component>_<first 12 hex digits of the fingerprint>``, not as ``wmr_cosim``:
+every FMU in a process shares Python's table of modules, so a host that has wmr-cosim
+installed (our own orchestrator, a notebook) still runs the FMU's code, and two builds
+of one component (other versions, other defaults) loaded into one process each run
+their own.  The shipped modules import each other relatively; only the slave module's
+imports of ``wmr_cosim`` are renamed when it is staged.
+
+pythonfmu's entry module (``resources/<slavemodule.txt>.py``) is named the same way,
+``wmr_<component>_<12 hex digits>``: pythonfmu imports it by that name, so a shared name
+would hand the second build the first one's module.  It only imports the slave class
+(see :func:`_entry_module` for why it must hold nothing more).
 
 The host does not load pythonfmu's library directly: the FMU's binary
 ``binaries/linux64/<model>.so`` is the loader of :mod:`.loader`, compiled here for each
@@ -18,8 +25,9 @@ which runs only in Python hosts, and :func:`build_fmu` says so.
 
 A build is skipped when the FMU on disk was built from exactly the same files (a
 fingerprint of the staged sources, the loader, the pythonfmu version and the options
-is kept inside the FMU as ``resources/wmr_cosim_build.json``).  FMUs are written to a
-temporary name and renamed when complete.
+is kept inside the FMU as ``resources/wmr_cosim_build.json``, with the GUID its model
+description declares, which the loader also holds and checks at ``fmi2Instantiate``).
+FMUs are written to a temporary name and renamed when complete.
 """
 
 import contextlib
@@ -38,12 +46,12 @@ from pathlib import Path
 from ..fileio import atomic_write
 from . import loader
 from .interface import unit_label
+from .record import FINGERPRINT_MEMBER, build_record
 
 __all__ = ["COMPONENTS", "Component", "BuildResult", "build_fmu", "build_all", "fmu_path", "fingerprint_of", "fingerprint_in",
-           "FINGERPRINT_MEMBER"]
+           "build_record", "FINGERPRINT_MEMBER"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent.parent  # wmr_cosim/
-FINGERPRINT_MEMBER = "resources/wmr_cosim_build.json"
 
 
 @dataclass(frozen=True)
@@ -61,9 +69,24 @@ class Component:
     def folder(self):
         return PACKAGE_DIR / "components" / f"{self.name}_fmu"
 
+    def runtime_package(self, fingerprint):
+        """The package the FMU's code travels in: unique to the FMU's content (module docstring)."""
+        return f"_wmr_{self.name}_{fingerprint[:12]}"
+
+    def entry_module(self, fingerprint):
+        """pythonfmu's slave module (``resources/slavemodule.txt``), unique like the package."""
+        return f"{self.module}_{fingerprint[:12]}"
+
     @property
-    def runtime_package(self):
-        return f"_wmr_{self.name}"
+    def slave_class(self):
+        """The name of the slave class in ``<folder>/<module>.py``."""
+        found = re.search(r"^class (\w+)\(Fmi2Slave\):", self.slave_source(), re.MULTILINE)
+        if found is None:
+            raise ValueError(f"{self.module}.py declares no 'class ...(Fmi2Slave):'")
+        return found.group(1)
+
+    def slave_source(self):
+        return (self.folder / f"{self.module}.py").read_text()
 
     @property
     def options(self):
@@ -105,23 +128,59 @@ def _shipped_files(component):
     return files
 
 
-def _stage(component, stage_dir):
-    """Write the slave module and its runtime package into ``stage_dir``; return the slave path."""
-    package = stage_dir / component.runtime_package
+# Names staged before the fingerprint is known; the fingerprint is taken over that stage.
+_UNNAMED = "0" * 64
+
+
+def _entry_module(component, package):
+    """The text of pythonfmu's slave module: it imports the slave class and binds nothing else.
+
+    pythonfmu 0.7 (``findClass`` in PySlaveInstance.cpp) imports this module once per process
+    and then, at every ``fmi2Instantiate``, runs its text again with the module's globals and
+    fresh locals; it looks for a class with a base named ``Fmi2Slave`` among those locals and
+    fetches the class of that name (of the name ``""`` if there is none) from the module.  For
+    every class in those locals it keeps, never released, a list of the class's bases and their
+    names (about 1 kB); a class defined in this text is moreover made anew for every instance
+    and kept alive by that list: about 10 kB per instance, 50 kB per run of the paper case
+    (benchmarks/notes/memory.md).  So
+    the text binds the class as a global (``global`` makes the import do that also when it runs
+    with separate locals), leaves the locals without a class, and files the class under ``""``.
+    pythonfmu also releases, at every instantiation, one reference to this module's globals
+    that it never took; ``hold_namespace`` keeps one in its place.
+    """
+    slave = f"{package}.components.{component.folder.name}.{component.module}"
+    name = component.slave_class
+    return (f'"""pythonfmu\'s entry to the {component.module} FMU: the slave class {name} of {slave}.\n\n'
+            "pythonfmu runs this text again at every fmi2Instantiate: it must leave no class in its\n"
+            'locals (wmr_cosim.components.build._entry_module says why).\n"""\n\n'
+            f"global {name}\nfrom {slave} import {name}\n\n"
+            f'globals()[""] = {name}  # where pythonfmu looks when the locals hold no class\n'
+            f"{name}.hold_namespace(globals())\n")
+
+
+def _stage(component, stage_dir, fingerprint=_UNNAMED):
+    """Write pythonfmu's slave module and the runtime package into ``stage_dir``; return the slave path.
+
+    The slave class's module goes inside the package, as ``components/<folder>/<module>.py``."""
+    package_name = component.runtime_package(fingerprint)
+    package = stage_dir / package_name
     (package / "components").mkdir(parents=True)
     (package / "__init__.py").write_text(f'"""Code of the {component.module} FMU (a copy of wmr_cosim)."""\n')
     for source, target in _shipped_files(component):
         destination = package / target
         destination.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(source, destination)
-    slave_source = (component.folder / f"{component.module}.py").read_text()
-    slave = stage_dir / f"{component.module}.py"
-    slave.write_text(re.sub(r"\bwmr_cosim\b", component.runtime_package, slave_source))
-    return slave
+    slave_class = package / "components" / component.folder.name / f"{component.module}.py"
+    slave_class.write_text(re.sub(r"\bwmr_cosim\b", package_name, component.slave_source()))
+    entry = stage_dir / f"{component.entry_module(fingerprint)}.py"
+    entry.write_text(_entry_module(component, package_name))
+    return entry
 
 
 def fingerprint_of(stage_dir, component, plan):
-    """SHA-256 over the staged files, the loader, the pythonfmu version and the build options."""
+    """SHA-256 over the staged files, the loader, the pythonfmu version and the build options.
+
+    Taken over a stage made with the names of :data:`_UNNAMED`: the names derive from it."""
     import pythonfmu
 
     digest = hashlib.sha256()
@@ -134,11 +193,7 @@ def fingerprint_of(stage_dir, component, plan):
 
 
 def fingerprint_in(fmu):
-    try:
-        with zipfile.ZipFile(fmu) as z:
-            return json.loads(z.read(FINGERPRINT_MEMBER))["fingerprint"]
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
-        return None
+    return (build_record(fmu) or {}).get("fingerprint")
 
 
 def _documentation(component, doc_dir):
@@ -164,15 +219,16 @@ def _documentation(component, doc_dir):
 
 
 @contextlib.contextmanager
-def _isolated_imports(stage_dir, component):
+def _isolated_imports(component, fingerprint):
     """pythonfmu imports the staged slave to describe it: undo its traces afterwards."""
     before_path = list(sys.path)
+    entry, package = component.entry_module(fingerprint), component.runtime_package(fingerprint)
     try:
         yield
     finally:
         sys.path[:] = before_path
         for name in list(sys.modules):
-            if name == component.module or name.split(".")[0] == component.runtime_package:
+            if name == entry or name.split(".")[0] == package:
                 del sys.modules[name]
 
 
@@ -188,38 +244,43 @@ def build_fmu(name, out_dir, force=False):
     target = fmu_path(out_dir, name)
     with tempfile.TemporaryDirectory(prefix=f"{component.module}_") as tmp:
         tmp = Path(tmp)
-        stage_dir = tmp / "stage"
-        stage_dir.mkdir()
-        slave = _stage(component, stage_dir)
+        unnamed = tmp / "unnamed"
+        unnamed.mkdir()
+        _stage(component, unnamed)
         plan = loader.loader_plan()
         warning = None if plan.problem is None else (
             f"{target.name} runs only in hosts with a Python interpreter: {plan.problem}")
-        fingerprint = fingerprint_of(stage_dir, component, plan)
+        fingerprint = fingerprint_of(unnamed, component, plan)
         if not force and target.exists() and fingerprint_in(target) == fingerprint:
             return BuildResult(target, built=False, warning=warning)
+        stage_dir = tmp / "stage"
+        stage_dir.mkdir()
+        slave = _stage(component, stage_dir, fingerprint)
         doc_dir = tmp / "documentation"
         _documentation(component, doc_dir)
         partial = tmp / target.name
-        with _isolated_imports(stage_dir, component):
+        with _isolated_imports(component, fingerprint):
             FmuBuilder.build_FMU(
                 slave,
                 dest=partial,
-                project_files=[stage_dir / component.runtime_package],
+                project_files=[stage_dir / component.runtime_package(fingerprint)],
                 documentation_folder=doc_dir,
                 **component.options,
             )
+        with zipfile.ZipFile(partial) as z:
+            guid = ET.fromstring(z.read("modelDescription.xml")).get("guid")
         if plan.problem is None:
-            partial = _install_loader(partial, plan, tmp)
+            partial = _install_loader(partial, plan, tmp, guid)
         with zipfile.ZipFile(partial, "a") as z:
-            z.writestr(FINGERPRINT_MEMBER, json.dumps({"fingerprint": fingerprint}) + "\n")
+            z.writestr(FINGERPRINT_MEMBER, json.dumps({"fingerprint": fingerprint, "guid": guid}) + "\n")
         out_dir.mkdir(parents=True, exist_ok=True)
         with atomic_write(target, "wb") as f, open(partial, "rb") as source:
             shutil.copyfileobj(source, f)
     return BuildResult(target, built=True, warning=warning)
 
 
-def _install_loader(fmu, plan, tmp):
-    """A copy of ``fmu`` whose linux64 binary is the loader, pythonfmu's library beside it."""
+def _install_loader(fmu, plan, tmp, guid):
+    """A copy of ``fmu`` whose linux64 binary is the loader (checking ``guid``), pythonfmu's library beside it."""
     with zipfile.ZipFile(fmu) as z:
         root = ET.fromstring(z.read("modelDescription.xml"))
         identifier = root.find("CoSimulation").get("modelIdentifier")
@@ -228,7 +289,7 @@ def _install_loader(fmu, plan, tmp):
             for sv in root.find("ModelVariables")
         ]
         binary = f"binaries/linux64/{identifier}.so"
-        compiled = loader.compile_loader(identifier, variables, tmp / f"{identifier}.so", plan, tmp)
+        compiled = loader.compile_loader(identifier, variables, tmp / f"{identifier}.so", plan, tmp, guid)
         manifest = {"libpython": plan.libpython, "python": f"{sys.version_info[0]}.{sys.version_info[1]}",
                     "library": f"binaries/linux64/{loader.real_library_name(identifier)}",
                     "environment": "WMR_COSIM_LIBPYTHON"}

@@ -24,11 +24,15 @@ and ``step(t, dt)``.  The base class here:
 * gives the FMU state (``fmi2Get/Set/Serialize/DeSerializeFMUstate``): every variable,
   whether initialized, and the core objects' memory, serialized as checked JSON.
 
-The class keeps pythonfmu's name ``Fmi2Slave`` on purpose: pythonfmu's loader finds a
-slave class by the literal text ``class <Name>(Fmi2Slave):`` in the slave module.
+The class keeps pythonfmu's name ``Fmi2Slave`` on purpose: pythonfmu's library finds the
+slave class among the classes of the slave module by a base named ``Fmi2Slave``.
 
-All state lives on the instance: one process may hold several instances of one FMU,
-and pythonfmu reloads the slave module at every instantiation.
+All state lives on the instance: one process may hold several instances of one FMU.
+pythonfmu imports the slave module once per process and runs its text again at every
+instantiation; the builder makes that text a bare import of the slave class, so the class
+is made once (``wmr_cosim.components.build._entry_module`` says why), and the slave undoes
+the two traces pythonfmu's instantiation leaves in the process (:meth:`hold_namespace`,
+the copy of the resources folder in ``sys.path``).
 """
 
 import hashlib
@@ -36,6 +40,7 @@ import json
 import math
 import operator
 import os
+import sys
 import xml.etree.ElementTree as ET
 
 from pythonfmu import Fmi2Slave as _PythonFmuSlave
@@ -58,6 +63,10 @@ LOADER_MANIFEST = "wmr_cosim_loader.json"
 COMMUNICATION_STEP_TOLERANCE = 1e-9
 
 _TYPES = {"Real": Real, "Integer": Integer}
+
+# One reference to the slave module's globals per instantiation, in place of the one pythonfmu
+# releases without having taken it (see Fmi2Slave.hold_namespace).
+_HELD_NAMESPACES = []
 
 
 class StepRefused(Exception):
@@ -87,6 +96,9 @@ class Fmi2Slave(_PythonFmuSlave):
         # Behind the loader a refusal is answered through REFUSAL_VR; without it only an
         # exception stops the host (as fmi2Fatal).
         self._behind_loader = bool(self.resources) and os.path.exists(os.path.join(self.resources, LOADER_MANIFEST))
+        # pythonfmu puts the resources folder in front of sys.path at every instantiation: keep one.
+        if self.resources and sys.path[:1] == [self.resources] and self.resources in sys.path[1:]:
+            del sys.path[0]
         self._specs = {}
         self._get_real = {}
         self._set_real = {}
@@ -119,6 +131,17 @@ class Fmi2Slave(_PythonFmuSlave):
         else:
             self._input_values = lambda slave: ()
         self.parameters_changed()
+
+    @staticmethod
+    def hold_namespace(namespace):
+        """Keep a reference to the slave module's globals; the slave module calls this as it runs.
+
+        pythonfmu 0.7 (``findClass`` in PySlaveInstance.cpp) releases one reference to them at
+        every ``fmi2Instantiate`` that it never took; without this one the module's globals would
+        be freed after a few instances while the module still uses them.  Costs 8 bytes per
+        instance.
+        """
+        _HELD_NAMESPACES.append(namespace)
 
     # -- to be provided by each component -------------------------------------------
 

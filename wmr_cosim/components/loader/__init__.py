@@ -5,7 +5,9 @@ on its own an FMU loads only into a process that already runs Python.  The loade
 what the host loads instead (``binaries/linux64/<model>.so``): it brings a shared
 libpython when the process has none, forwards every FMI call to pythonfmu's library
 (kept beside it as ``<model>_pythonfmu.so``), and returns ``fmi2Error`` for the calls
-FMI refuses instead of letting them become ``fmi2Fatal``.  See the C file's header.
+FMI refuses instead of letting them become ``fmi2Fatal``.  It holds the GUID of the FMU's
+model description and refuses ``fmi2Instantiate`` for any other (pythonfmu's library
+ignores the GUID).  See the C file's header.
 
 Which libpython it loads, in order: the file named by the environment variable
 ``WMR_COSIM_LIBPYTHON``; the one of the Python that built the FMU (recorded here and in
@@ -71,8 +73,8 @@ def _c_string(text):
     return '"' + str(text).replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _table(model_identifier, variables, plan):
-    """The generated header: names and the variables by value reference."""
+def _table(model_identifier, variables, plan, guid):
+    """The generated header: names, the GUID and the variables by value reference."""
     codes = {"input": "i", "output": "o", "parameter": "p", "calculatedParameter": "c"}
     types = {"Real": "R", "Integer": "I"}
     by_vr = sorted(variables, key=lambda v: v[0])
@@ -82,6 +84,7 @@ def _table(model_identifier, variables, plan):
                        for _, name, t, c in by_vr)
     return (
         f"#define WMR_MODEL_NAME {_c_string(model_identifier)}\n"
+        f"#define WMR_GUID {_c_string(guid)}\n"
         f"#define WMR_REAL_LIBRARY {_c_string(real_library_name(model_identifier))}\n"
         f"#define WMR_LIBPYTHON {_c_string(plan.libpython)}\n"
         f"#define WMR_LIBPYTHON_SONAME {_c_string(plan.soname)}\n"
@@ -96,15 +99,18 @@ def _fmi_headers():
     return Path(fmpy.__file__).resolve().parent / "c-code"
 
 
-def compile_loader(model_identifier, variables, out_path, plan, work_dir):
+def compile_loader(model_identifier, variables, out_path, plan, work_dir, guid):
     """Compile the loader of one FMU into ``out_path``.
 
-    ``variables`` holds ``(valueReference, name, type, causality)`` of every model variable.
+    ``variables`` holds ``(valueReference, name, type, causality)`` of every model variable;
+    ``guid`` is the ``guid`` of its model description, the only one ``fmi2Instantiate`` accepts.
     Raises :class:`RuntimeError` with the compiler's message when compiling fails.
     """
     work_dir = Path(work_dir)
     table = work_dir / "wmr_table.h"
-    table.write_text(_table(model_identifier, variables, plan))
+    if not guid or any(ord(c) < 0x20 or ord(c) > 0x7E for c in guid):
+        raise ValueError(f"{model_identifier}: the GUID {guid!r} is not printable ASCII")
+    table.write_text(_table(model_identifier, variables, plan, guid))
     command = [
         plan.compiler, "-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-format-truncation",
         "-fvisibility=hidden", "-Wl,-z,nodelete", f"-I{_fmi_headers()}", f"-I{work_dir}",

@@ -6,6 +6,11 @@
  * is not linked against libpython: it works only in a process that already holds an interpreter.
  * This library, loaded by the host as binaries/<platform>/<modelIdentifier>.so:
  *
+ *  - refuses fmi2Instantiate, with a log line naming both, when the host passes a GUID other than
+ *    WMR_GUID, the guid of the FMU's modelDescription.xml (pythonfmu's library ignores it). FMI 2.0
+ *    (section 2.1.5): fmuGUID "must be identical to the one stored inside the fmi2Instantiate
+ *    function. Otherwise the C code and the XML file of the FMU are not consistent to each
+ *    other. This argument cannot be null." So NULL and "" are refused as well;
  *  - uses the host's interpreter when the process has one (a Python host never gets a second
  *    one), and otherwise loads a shared libpython, from the first of: the file named by the
  *    environment variable WMR_COSIM_LIBPYTHON, the file recorded at build (WMR_LIBPYTHON), the
@@ -38,7 +43,7 @@
 
 #include "fmi2Functions.h"
 
-/* The generated table: WMR_MODEL_NAME, WMR_REAL_LIBRARY, WMR_LIBPYTHON, WMR_LIBPYTHON_SONAME,
+/* The generated table: WMR_MODEL_NAME, WMR_GUID, WMR_REAL_LIBRARY, WMR_LIBPYTHON, WMR_LIBPYTHON_SONAME,
  * WMR_REFUSAL_VR, and WMR_VARIABLES[] = {name, type, causality} indexed by value reference. */
 typedef struct { const char *name; char type; char causality; } wmr_variable;
 enum { TYPE_REAL = 'R', TYPE_INTEGER = 'I' };
@@ -312,6 +317,18 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
     const char *name = instanceName ? instanceName : "";
     if (!functions || !functions->logger) return NULL;  /* FMI 2.0 requires a logger */
+    if (!fmuGUID || strcmp(fmuGUID, WMR_GUID) != 0) {  /* checked before any Python is loaded */
+        instance host_only = {.host = *functions, .name = (char *)name};
+        if (!fmuGUID || !*fmuGUID)
+            say(&host_only, fmi2Error, "logStatusError",
+                "%s: fmi2Instantiate: the host passed no GUID (%s); FMI 2.0 requires the guid of the FMU's "
+                "modelDescription.xml, %s", WMR_MODEL_NAME, fmuGUID ? "an empty string" : "NULL", WMR_GUID);
+        else
+            say(&host_only, fmi2Error, "logStatusError",
+                "%s: fmi2Instantiate: GUID %.200s does not match this FMU's GUID %s: the model description the "
+                "host read is not the one this binary was built with", WMR_MODEL_NAME, fmuGUID, WMR_GUID);
+        return NULL;
+    }
     pthread_once(&load_once, load);
     if (load_error[0]) {
         instance host_only = {.host = *functions, .name = (char *)name};
