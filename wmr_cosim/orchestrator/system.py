@@ -9,7 +9,10 @@ Loading checks everything that can be checked before any FMU runs:
   two must not differ; "1" is a unit like any other, only a missing unit matches anything);
 * every parameter binding names a variable of the FMU that may be set (a name that
   matches none is ignored, as SSP specifies, with a warning);
-* inputs left unconnected are listed (they keep their start values).
+* inputs left unconnected are listed (they keep their start values);
+* an FMU of this project declares in its model description the GUID it was built with (its
+  build record holds it; its loader refuses ``fmi2Instantiate`` with any other GUID, and
+  an FMU without the loader would not notice).
 
 The Gauss-Seidel order is derived from the connections (:func:`derive_order`).
 """
@@ -21,6 +24,7 @@ from pathlib import Path
 import fmpy
 from fmpy import read_model_description
 
+from ..components.record import build_record
 from ..core.errors import UserError
 from ..numerals import INT32, parse_integer, parse_real
 from ..ssp import schema
@@ -147,7 +151,8 @@ def _binding_value(element, entry, var, context):
 
 
 def _model_description(path, cache, package):
-    """The model description of the FMU at ``path``, once it is unpacked safely and has its binary."""
+    """The model description of the FMU at ``path``, once it is unpacked safely and has its binary,
+    and the GUID it was built with (None: not recorded)."""
     key = str(path)
     if key not in cache:
         label = package.label(path.relative_to(package.root).as_posix()) if path.is_relative_to(package.root) \
@@ -163,7 +168,7 @@ def _model_description(path, cache, package):
             binary = f"binaries/{fmpy.platform}/{md.coSimulation.modelIdentifier}{fmpy.sharedLibraryExtension}"
             if not (folder / binary).is_file():
                 raise UserError(f"{label}: the FMU has no binary for this platform ({binary})")
-        cache[key] = md
+        cache[key] = md, (build_record(folder) or {}).get("guid")
     return cache[key]
 
 
@@ -175,7 +180,10 @@ def load_system(package):
     cache = {}
     for comp in structure.components:
         path = package.resolve(comp.source)
-        md = _model_description(path, cache, package)
+        md, built_guid = _model_description(path, cache, package)
+        if built_guid is not None and built_guid != md.guid:
+            raise UserError(f"{comp.name}: {comp.source}: its model description declares GUID {md.guid}, but the "
+                            f"FMU was built with GUID {built_guid}: the modelDescription.xml is not the FMU's own")
         if md.coSimulation is None:
             raise UserError(f"{comp.name}: {comp.source} is not a co-simulation FMU")
         if md.fmiVersion != "2.0":
