@@ -6,10 +6,7 @@ and holds every input at its start value. Each run is checked against a computat
 does not go through FMI: a closed form, or the core stepped sample by sample.
 """
 
-import os
-import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,16 +22,23 @@ from wmr_cosim.core.planner import OuterLoop
 
 
 def fmpy_simulate(fmu, tmp_path):
-    """``fmpy simulate FMU`` and nothing else; the result as a structured array."""
+    """``fmpy simulate FMU`` and nothing else, fmpy's command-line entry point run in this process;
+    the result as a structured array.
+
+    In this process, not in a new one: an ``fmpy simulate`` process of its own was seen to abort
+    at exit ("corrupted double-linked list" in libgfortran's or OpenBLAS's exit handlers) after
+    writing complete results, in up to half the runs under pytest and in none of 60 from a shell;
+    that defect is beyond what this test checks, and is recorded in the README.
+    """
+    from fmpy.cli import main
+
     out = tmp_path / f"{fmu.stem}.csv"
-    # fmpy's process imports numpy: OpenBLAS's thread pool has been seen to abort at exit
-    # ("corrupted double-linked list" in its thread shutdown) after the results were written,
-    # in about one run in fifty here; a single BLAS thread has no pool to shut down.
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
-    fmpy = Path(sys.executable).with_name("fmpy")  # the command fmpy installs
-    done = subprocess.run([str(fmpy), "simulate", str(fmu), "--output-file", str(out)],
-                          capture_output=True, text=True, env=env, timeout=300)
-    assert done.returncode == 0, done.stderr[-2000:]
+    argv = sys.argv
+    sys.argv = ["fmpy", "simulate", str(fmu), "--output-file", str(out)]
+    try:
+        main()
+    finally:
+        sys.argv = argv
     return np.genfromtxt(out, delimiter=",", names=True)
 
 
