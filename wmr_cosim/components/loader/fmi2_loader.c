@@ -258,6 +258,13 @@ static fmi2Status passed(instance *w, fmi2Status status) {
     return status;
 }
 
+/* A call forwarded to pythonfmu that, when it succeeds, moves the instance to ``next``. */
+static fmi2Status moved(instance *w, fmi2Status status, enum phase next) {
+    status = passed(w, status);
+    if (status <= fmi2Warning) w->phase = next;
+    return status;
+}
+
 /* What the slave says of the last call: bit 0 refused (it has logged why), bit 1 initialized. */
 enum { REFUSED = 1, INITIALIZED = 2 };
 static int slave_status(instance *w) {
@@ -394,9 +401,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     instance *w = (instance *)c;
     fmi2Status s = in_phase(w, "fmi2EnterInitializationMode", IN(INSTANTIATED));
     if (s != fmi2OK) return s;
-    s = passed(w, real.fmi2EnterInitializationMode(w->inner));
-    if (s <= fmi2Warning) w->phase = INITIALIZATION;
-    return s;
+    return moved(w, real.fmi2EnterInitializationMode(w->inner), INITIALIZATION);
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
@@ -414,18 +419,14 @@ fmi2Status fmi2Terminate(fmi2Component c) {
     instance *w = (instance *)c;
     fmi2Status s = in_phase(w, "fmi2Terminate", IN(STEPPING));
     if (s != fmi2OK) return s;
-    s = passed(w, real.fmi2Terminate(w->inner));
-    if (s <= fmi2Warning) w->phase = TERMINATED;
-    return s;
+    return moved(w, real.fmi2Terminate(w->inner), TERMINATED);
 }
 
 fmi2Status fmi2Reset(fmi2Component c) {
     instance *w = (instance *)c;
     fmi2Status s = usable(w, "fmi2Reset");
     if (s != fmi2OK) return s;
-    s = passed(w, real.fmi2Reset(w->inner));
-    if (s <= fmi2Warning) w->phase = INSTANTIATED;
-    return s;
+    return moved(w, real.fmi2Reset(w->inner), INSTANTIATED);
 }
 
 #define ANY_PHASE (IN(INSTANTIATED) | IN(INITIALIZATION) | IN(STEPPING) | IN(TERMINATED))
