@@ -116,6 +116,10 @@ def test_a_diverging_run_exits_3_with_one_line_and_no_result(paper_run, tmp_path
     (["run", "--out", "{tmp}", "--step", "abc"], "'abc' is not a finite number"),
     (["run", "--out", "{tmp}", "--algorithm", "euler"], "invalid choice: 'euler'"),
     (["run", "{ssp}", "--out", "{tmp}", "--set", "planner.speed=-1"], "speed = -1 is not allowed: it must be > 0"),
+    (["run", "{ssp}", "--out", "{tmp}", "--set", "planner.x_goal=10", "--set", "planner.y_goal=1"],
+     "planner: x_goal, y_goal = (10, 1) is not allowed: it is on the start (10, 1)"),
+    (["run", "{ssp}", "--out", "{tmp}", "--set", "pifc_v.beta=1e308"],
+     "pifc_v: beta = 1e+308, T_sigma = 1, k_p = 1, h = 0.1, B_e = 0.3 are not allowed together"),
     (["run", "{ssp}", "--out", "{tmp}", "--order", "plant,planner"], "must name every element once"),
     (["run", "{ssp}", "--out", "{tmp}", "--step", "0.2"], "step size 0.2 s differs from planner.h = 0.1 s"),
 ])

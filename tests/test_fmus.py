@@ -159,6 +159,7 @@ BAD_PARAMETERS = [
     ("planner", {}, {"n_obstacles": 9}, "n_obstacles = 9 is not allowed: it must be in 0..8"),
     ("planner", {}, {"n_obstacles": -1}, "n_obstacles = -1 is not allowed: it must be in 0..8"),
     ("planner", {"x_start": 5.0, "y_start": 7.0}, {}, "obs2_x, obs2_y = (5, 7) is not allowed: it is on the start"),
+    ("planner", {"x_goal": 10.0, "y_goal": 1.0}, {}, "x_goal, y_goal = (10, 1) is not allowed: it is on the start"),
     ("planner", {}, {"n_obstacles": 4}, "obs4_q = 0 is not allowed: it must be > 0"),
     ("plant", {"T_sigma2": -1.0}, {}, "T_sigma2 = -1 is not allowed: it must be > 0"),
     ("disturbance", {"t_2": 50.0}, {}, "must not decrease"),

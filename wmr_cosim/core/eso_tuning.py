@@ -84,7 +84,17 @@ def pifc_tuning(beta, T_sigma, k_p, h, B_e):
     >>> round(t.K_P, 4), round(t.K_I, 4), round(t.lam, 4), round(t.B_de, 4)
     (0.4938, 0.0125, 0.0253, 0.0076)
     """
-    k_c, T_c = eso_tuning(beta, T_sigma, k_p)
-    K_P, K_I, lam = quasi_continuous_pi(k_c, T_c, h)
-    B_de, B_du = modal_equivalence(K_P, lam, B_e)
-    return PIFCTuning(k_c, T_c, K_P, K_I, lam, B_de, B_du)
+    try:
+        k_c, T_c = eso_tuning(beta, T_sigma, k_p)
+        K_P, K_I, lam = quasi_continuous_pi(k_c, T_c, h)
+        B_de, B_du = modal_equivalence(K_P, lam, B_e)
+    except (OverflowError, ZeroDivisionError):  # beta^3 or T_sigma^2 beyond a double
+        B_du = math.inf
+    tuning = None if not math.isfinite(B_du) else PIFCTuning(k_c, T_c, K_P, K_I, lam, B_de, B_du)
+    if tuning is None or not all(math.isfinite(v) and v > 0.0 for v in tuning):
+        raise ParameterError(
+            f"beta = {beta:g}, T_sigma = {T_sigma:g}, k_p = {k_p:g}, h = {h:g}, B_e = {B_e:g} are not allowed "
+            "together: the tuning (12), (18), (19) leaves the range of a double (some gain or scale factor "
+            "is 0 or infinite); bring them nearer the paper's beta = 4, T_sigma = 1 s, k_p = 1"
+        )
+    return tuning

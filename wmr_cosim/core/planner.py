@@ -88,6 +88,12 @@ class PlannerParameters:
             raise ParameterError(
                 f"increment = {self.increment!r} is not allowed: it must be 0 (x_r,k - x_r,k-1) or 1 (x_r,k+1 - x_r,k)"
             )
+        if math.hypot(self.x_goal - self.x_start, self.y_goal - self.y_start) < SINGULARITY_DISTANCE:
+            raise ParameterError(
+                f"x_goal, y_goal = ({self.x_goal:g}, {self.y_goal:g}) is not allowed: it is on the start "
+                f"({self.x_start:g}, {self.y_start:g}), where the field (9) is singular and there is no path "
+                f"to plan; keep them more than {SINGULARITY_DISTANCE:g} m apart"
+            )
         obstacles = []
         for j, ob in enumerate(self.obstacles, start=1):
             ox = require_finite(f"obs{j}_x", ob[0])
