@@ -431,36 +431,20 @@ fmi2Status fmi2Reset(fmi2Component c) {
 
 #define ANY_PHASE (IN(INSTANTIATED) | IN(INITIALIZATION) | IN(STEPPING) | IN(TERMINATED))
 
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
-    instance *w = (instance *)c;
-    fmi2Status s = in_phase(w, "fmi2GetReal", ANY_PHASE);
-    if (s == fmi2OK) s = check_references(w, "fmi2GetReal", vr, nvr, TYPE_REAL, 0);
-    return s != fmi2OK ? s : passed(w, real.fmi2GetReal(w->inner, vr, nvr, value));
-}
-
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          fmi2Integer value[]) {
-    instance *w = (instance *)c;
-    fmi2Status s = in_phase(w, "fmi2GetInteger", ANY_PHASE);
-    if (s == fmi2OK) s = check_references(w, "fmi2GetInteger", vr, nvr, TYPE_INTEGER, 0);
-    return s != fmi2OK ? s : passed(w, real.fmi2GetInteger(w->inner, vr, nvr, value));
-}
-
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                       const fmi2Real value[]) {
-    instance *w = (instance *)c;
-    fmi2Status s = in_phase(w, "fmi2SetReal", IN(INSTANTIATED) | IN(INITIALIZATION) | IN(STEPPING));
-    if (s == fmi2OK) s = check_references(w, "fmi2SetReal", vr, nvr, TYPE_REAL, 1);
-    return s != fmi2OK ? s : passed(w, real.fmi2SetReal(w->inner, vr, nvr, value));
-}
-
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          const fmi2Integer value[]) {
-    instance *w = (instance *)c;
-    fmi2Status s = in_phase(w, "fmi2SetInteger", IN(INSTANTIATED) | IN(INITIALIZATION) | IN(STEPPING));
-    if (s == fmi2OK) s = check_references(w, "fmi2SetInteger", vr, nvr, TYPE_INTEGER, 1);
-    return s != fmi2OK ? s : passed(w, real.fmi2SetInteger(w->inner, vr, nvr, value));
-}
+/* Get and set Real and Integer: checked here, then pythonfmu's (the hot path: a few compares). */
+#define SETTABLE (IN(INSTANTIATED) | IN(INITIALIZATION) | IN(STEPPING))
+#define CHECKED_ACCESS(call, vtype, constness, type, setting, phases)                          \
+    fmi2Status call(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,                \
+                    constness vtype value[]) {                                                 \
+        instance *w = (instance *)c;                                                           \
+        fmi2Status s = in_phase(w, #call, phases);                                             \
+        if (s == fmi2OK) s = check_references(w, #call, vr, nvr, type, setting);               \
+        return s != fmi2OK ? s : passed(w, real.call(w->inner, vr, nvr, value));               \
+    }
+CHECKED_ACCESS(fmi2GetReal, fmi2Real, , TYPE_REAL, 0, ANY_PHASE)
+CHECKED_ACCESS(fmi2GetInteger, fmi2Integer, , TYPE_INTEGER, 0, ANY_PHASE)
+CHECKED_ACCESS(fmi2SetReal, fmi2Real, const, TYPE_REAL, 1, SETTABLE)
+CHECKED_ACCESS(fmi2SetInteger, fmi2Integer, const, TYPE_INTEGER, 1, SETTABLE)
 
 /* The FMUs have no Boolean or String variables: only empty lists are accepted. */
 #define NO_VARIABLES_OF(call, T, vtype, constness)                                             \
