@@ -296,3 +296,17 @@ def test_command_line_refusal_and_help(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         main(["validate", "--help"])
     assert e.value.code == 0 and "No FMU code runs" in capsys.readouterr().out
+
+
+def test_an_fmu_whose_model_description_is_not_of_its_build(fmu_dir, tmp_path, capsys):
+    """The GUID in modelDescription.xml against the one recorded at build (and held by the loader)."""
+    fmu = fmu_path(fmu_dir, "pifc")
+    with zipfile.ZipFile(fmu) as z:
+        built = json.loads(z.read(FINGERPRINT_MEMBER))["guid"]
+    other = "{00000000-0000-0000-0000-000000000000}"
+    broken = rewrite(fmu, tmp_path / "wmr_pifc.fmu",
+                     replace={"modelDescription.xml": lambda text: text.replace(built, other)})
+    status, out, _ = run(capsys, broken)
+    assert status == 1
+    assert f"{broken}: modelDescription.xml declares GUID {other}, but the FMU was built with GUID {built}: " \
+           "its binary refuses fmi2Instantiate" in out

@@ -183,7 +183,21 @@ def _fmu_problems(fmu):
         problems += _unit_problems(md)
         if FINGERPRINT_MEMBER in names:  # this project's FMU
             problems += loader_problems(names, identifier, archive.read)
+            problems += _guid_problems(md, archive.read)
     return problems, md
+
+
+def _guid_problems(md, read):
+    """The GUID the model description declares against the one the FMU was built with (its loader's)."""
+    try:
+        record = json.loads(read(FINGERPRINT_MEMBER))
+    except (KeyError, ValueError):
+        return [f"{FINGERPRINT_MEMBER}: not JSON"]
+    built = record.get("guid") if isinstance(record, dict) else None
+    if built is not None and built != md.guid:
+        return [f"modelDescription.xml declares GUID {md.guid}, but the FMU was built with GUID {built}: "
+                "its binary refuses fmi2Instantiate"]
+    return []
 
 
 def _fmu_summary(md):
