@@ -38,7 +38,8 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu as fmpy_validate_fmu
 from lxml import etree
 
-from .components.build import FINGERPRINT_MEMBER
+from .components.loader import MANIFEST_MEMBER, real_library_name
+from .components.record import FINGERPRINT_MEMBER
 from .components.interface import UNITS
 from .core.errors import UserError
 from .ssp import schema
@@ -48,7 +49,7 @@ __all__ = ["Report", "artefacts", "validate", "validate_fmu", "validate_ssp", "l
            "LINUX64", "LOADER_CONFIG", "LOADER_KEYS"]
 
 LINUX64 = "binaries/linux64"
-LOADER_CONFIG = "resources/wmr_cosim_loader.json"
+LOADER_CONFIG = MANIFEST_MEMBER  # written by the builder beside the loader
 LOADER_KEYS = ("libpython", "python")
 KINDS = {".fmu": "FMU", ".ssp": "SSP"}
 
@@ -124,7 +125,7 @@ def loader_problems(names, model_identifier, read):
     read : callable
         ``read(member)`` gives the bytes of a member.
     """
-    library = f"{LINUX64}/{model_identifier}_pythonfmu.so"
+    library = f"{LINUX64}/{real_library_name(model_identifier)}"
     if library not in names and LOADER_CONFIG not in names:
         return [f"no interpreter loader (neither {library} nor {LOADER_CONFIG}): the FMU runs only in a host "
                 "process that has already loaded libpython"]
