@@ -1,0 +1,56 @@
+"""The score of the last mutation run per package (docs/mutation.md).
+
+Usage, from the repository root after ``mutmut run``::
+
+    python tests/mutation_score.py [docs/mutation.md]
+
+Reads ``mutmut results --all true`` and prints, per package, killed / survived / equivalent /
+timeouts / no tests and the score: killed (timeouts included) over the non-equivalent mutants.
+A survivor counts as equivalent when docs/mutation.md names it (``module.function__mutmut_N``
+in backquotes). The survivors not named there are listed.
+"""
+
+import re
+import subprocess
+import sys
+from collections import Counter, defaultdict
+from pathlib import Path
+
+PACKAGES = ("wmr_cosim.core", "wmr_cosim.ssp", "wmr_cosim.orchestrator", "wmr_cosim.design")
+
+
+def package_of(name):
+    return next((p for p in PACKAGES if name.startswith(p + ".")), name.rsplit(".", 2)[0])
+
+
+def main(argv):
+    doc = Path(argv[0] if argv else "docs/mutation.md")
+    named = set(re.findall(r"`([\w.ǁ]+__mutmut_\d+)`", doc.read_text(encoding="utf-8"))) if doc.exists() else set()
+    out = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"], capture_output=True,
+                         text=True, check=True).stdout
+    counts = defaultdict(Counter)
+    unexplained = []
+    for line in out.splitlines():
+        name, sep, status = line.strip().rpartition(": ")
+        if not sep or "__mutmut_" not in name:
+            continue
+        if status == "survived" and name in named:
+            status = "equivalent"
+        elif status in ("survived", "no tests"):
+            unexplained.append(f"{name}: {status}")
+        counts[package_of(name)][status] += 1
+    print(f"{'package':<24} {'killed':>7} {'survived':>8} {'equiv.':>7} {'timeout':>7} {'no tests':>8} {'score':>7}")
+    for package, c in sorted(counts.items()):
+        killed = c["killed"] + c["timeout"]
+        live = c["survived"] + c["no tests"] + c["suspicious"]
+        score = killed / (killed + live) if killed + live else 1.0
+        print(f"{package:<24} {c['killed']:>7} {c['survived']:>8} {c['equivalent']:>7} {c['timeout']:>7} "
+              f"{c['no tests']:>8} {score:>7.1%}")
+        if c["not checked"]:
+            print(f"{'':<24} ({c['not checked']} not checked)")
+    for line in unexplained:
+        print(line)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
