@@ -13,9 +13,7 @@ import pytest
 
 from closed_forms import eq20, lag_integrator_step
 from wmr_cosim.components.build import fmu_path
-from wmr_cosim.components.pifc_fmu import interface as pifc_interface
-from wmr_cosim.components.planner_fmu import interface as planner_interface
-from wmr_cosim.components.plant_fmu import interface as plant_interface
+from wmr_cosim.components.registry import COMPONENTS
 from wmr_cosim.core import paper_case
 from wmr_cosim.core.pifc import PIFuzzyController
 from wmr_cosim.core.planner import OuterLoop
@@ -42,14 +40,17 @@ def fmpy_simulate(fmu, tmp_path):
     return np.genfromtxt(out, delimiter=",", names=True)
 
 
-def defaults(interface):
-    return {v.name: v.start for v in interface.VARIABLES if v.start is not None}
+PLANT, PIFC, PLANNER = (COMPONENTS[name] for name in ("plant", "pifc", "planner"))
+
+
+def defaults(component):
+    return {v.name: v.start for v in component.variables if v.start is not None}
 
 
 def test_plant(fmu_dir, tmp_path):
     rows = fmpy_simulate(fmu_path(fmu_dir, "plant"), tmp_path)
-    p = defaults(plant_interface)
-    assert rows["time"][-1] == plant_interface.STOP_TIME and len(rows) > 100
+    p = defaults(PLANT)
+    assert rows["time"][-1] == PLANT.stop_time and len(rows) > 100
     for r in rows[:: len(rows) // 10]:
         t = r["time"]
         assert r["v"] == pytest.approx(lag_integrator_step(t, p["k_p1"], p["u1"], p["T_sigma1"]), rel=1e-12, abs=1e-15)
@@ -60,10 +61,10 @@ def test_plant(fmu_dir, tmp_path):
 
 def test_pifc(fmu_dir, tmp_path):
     rows = fmpy_simulate(fmu_path(fmu_dir, "pifc"), tmp_path)
-    values = defaults(pifc_interface)
-    controller = PIFuzzyController(pifc_interface.core_parameters(values))
+    values = defaults(PIFC)
+    controller = PIFuzzyController(PIFC.block.core(values))
     h = values["h"]
-    assert rows["time"][-1] == pytest.approx(pifc_interface.STOP_TIME)
+    assert rows["time"][-1] == pytest.approx(PIFC.stop_time)
     samples = round((rows["time"][1] - rows["time"][0]) / h)  # fmpy's output interval, in samples
     expected = [0.0]
     for _ in range(len(rows) - 1):
@@ -76,14 +77,14 @@ def test_pifc(fmu_dir, tmp_path):
 
 def test_planner(fmu_dir, tmp_path):
     rows = fmpy_simulate(fmu_path(fmu_dir, "planner"), tmp_path)
-    values = defaults(planner_interface)
-    loop = OuterLoop(planner_interface.core_parameters(values))
+    values = defaults(PLANNER)
+    loop = OuterLoop(PLANNER.block.core(values))
     loop.precompute()
     x, y, theta = values["x"], values["y"], values["theta"]
     loop.initialize(x, y, theta)
     h = values["h"]
     samples = round((rows["time"][1] - rows["time"][0]) / h)
-    assert samples >= 1 and rows["time"][-1] == pytest.approx(planner_interface.STOP_TIME)
+    assert samples >= 1 and rows["time"][-1] == pytest.approx(PLANNER.stop_time)
     k = 0
     for r in rows[1:]:
         for _ in range(samples):
@@ -92,7 +93,7 @@ def test_planner(fmu_dir, tmp_path):
         assert (r["x_r"], r["y_r"], r["v_r"]) == (x_r, y_r, v_r)
     # the reference moved along the (curved) field at the reference speed V of (10)
     path = np.hypot(np.diff(rows["x_r"]), np.diff(rows["y_r"])).sum()
-    assert path == pytest.approx(paper_case.SPEED * planner_interface.STOP_TIME, rel=1e-3)
+    assert path == pytest.approx(paper_case.SPEED * PLANNER.stop_time, rel=1e-3)
     assert rows["v_r"][-1] > 1.0  # the robot stood still: the correction branch of (3), (4) asks for e / h
 
 

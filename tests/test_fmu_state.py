@@ -19,6 +19,7 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 
 from wmr_cosim.components.build import COMPONENTS, fmu_path
+from wmr_cosim.components.fmi2 import slave_class
 from wmr_cosim.orchestrator.master import Execution
 from wmr_cosim.orchestrator.system import derive_order, load_system
 from wmr_cosim.ssp.paper_case import write_paper_case
@@ -313,10 +314,10 @@ def test_floats_round_trip_exactly(plant_host):
 
 # -- the slave in-process, as pythonfmu runs it ---------------------------------------------------
 
-def pifc_slave(name="C-1", **parameters):
-    from wmr_cosim.components.pifc_fmu.wmr_pifc import WmrPifc
+PifcSlave = slave_class(COMPONENTS["pifc"])
 
-    s = WmrPifc(instance_name=name)
+def pifc_slave(name="C-1", **parameters):
+    s = PifcSlave(instance_name=name)
     s.setup_experiment(0.0)
     s.enter_initialization_mode()
     for k, v in parameters.items():
@@ -355,9 +356,7 @@ def test_a_state_of_another_instance_brings_its_parameters():
 
 
 def test_a_state_from_initialization_mode_makes_parameters_settable_again():
-    from wmr_cosim.components.pifc_fmu.wmr_pifc import WmrPifc
-
-    s = WmrPifc(instance_name="C-1")
+    s = PifcSlave(instance_name="C-1")
     s.setup_experiment(0.0)
     s.enter_initialization_mode()
     before = s._get_fmu_state()

@@ -29,7 +29,7 @@ def variant(tmp_path_factory):
     """The plant FMU built, by another process, from a copy of wmr_cosim whose x0 default is 7 m."""
     root = tmp_path_factory.mktemp("variant")
     shutil.copytree(Path(wmr_cosim.__file__).parent, root / "wmr_cosim", ignore=shutil.ignore_patterns("__pycache__"))
-    interface = root / "wmr_cosim" / "components" / "plant_fmu" / "interface.py"
+    interface = root / "wmr_cosim" / "components" / "plant_fmu" / "component.py"
     text = interface.read_text()
     changed = text.replace('parameter("x0", paper_case.START[0],', f'parameter("x0", {VARIANT_X0!r},')
     assert changed != text, "the x0 default is no longer where this test changes it"

@@ -13,7 +13,7 @@ from fmpy.cross_check.validate_vendor_repo import validate_test_fmu
 from fmpy.util import read_csv, read_ref_opt_file
 
 from wmr_cosim.components.build import COMPONENTS, fmu_path
-from wmr_cosim.components.reference import (SUFFIXES, pifc_case, read_ref_opt, reference_files,
+from wmr_cosim.components.reference import (SUFFIXES, read_ref_opt, reference_case, reference_files,
                                             write_reference_results)
 from wmr_cosim.core.pifc import MODE_LINEAR
 
@@ -57,7 +57,7 @@ def largest_difference(result, reference):
 
 def test_every_fmu_has_its_reference_files(references):
     names = sorted(p.name for p in references.iterdir())
-    expected = sorted(f"{COMPONENTS[n].module}{s}" for n in NAMES for s in SUFFIXES
+    expected = sorted(f"{COMPONENTS[n].model_name}{s}" for n in NAMES for s in SUFFIXES
                       if not (n == "disturbance" and s == "_in.csv"))  # the disturbance has no inputs
     assert names == expected
 
@@ -65,7 +65,7 @@ def test_every_fmu_has_its_reference_files(references):
 @pytest.mark.parametrize("name", NAMES)
 def test_files_follow_the_cross_check_rules(fmu_dir, references, tmp_path, name):
     """fmpy's validator of the cross-check repository accepts the FMU with its files."""
-    model = COMPONENTS[name].module
+    model = COMPONENTS[name].model_name
     folder = tmp_path / "fmus" / "2.0" / "cs" / "linux64" / "wmr-cosim" / "0.1.0" / model
     folder.mkdir(parents=True)
     shutil.copy(fmu_path(fmu_dir, name), folder)
@@ -92,7 +92,7 @@ def test_files_follow_the_cross_check_rules(fmu_dir, references, tmp_path, name)
 
 @pytest.mark.parametrize("name", NAMES)
 def test_fmu_reproduces_its_reference(fmu_dir, references, host, name):
-    model = COMPONENTS[name].module
+    model = COMPONENTS[name].model_name
     reference = read_csv(str(references / f"{model}_ref.csv"))
     result = simulate(host, fmu_path(fmu_dir, name), references, model, output=list(reference.dtype.names[1:]))
     assert largest_difference(result, reference) <= TOLERANCE
@@ -113,14 +113,14 @@ def test_references_exercise_the_models(references):
 
 def test_pifc_in_linear_mode_reproduces_its_reference(fmu_dir, host, tmp_path):
     """mode = 1 (linear PI (17)): the same case, the reference computed in process for that mode."""
-    for file, data in reference_files(pifc_case(mode=MODE_LINEAR)).items():
+    for file, data in reference_files(reference_case("pifc", mode=MODE_LINEAR)).items():
         (tmp_path / file).write_bytes(data)
     reference = read_csv(str(tmp_path / "wmr_pifc_ref.csv"))
     result = simulate(host, fmu_path(fmu_dir, "pifc"), tmp_path, "wmr_pifc", start_values={"mode": MODE_LINEAR},
                       output=["u", "r_f", "e"])
     assert largest_difference(result, reference) <= TOLERANCE
-    fuzzy = pifc_case().outputs[1]
-    assert max(abs(a[1] - b[1]) for a, b in zip(fuzzy, pifc_case(mode=MODE_LINEAR).outputs[1])) > 0.01  # u
+    fuzzy = reference_case("pifc").outputs[1]
+    assert max(abs(a[1] - b[1]) for a, b in zip(fuzzy, reference_case("pifc", mode=MODE_LINEAR).outputs[1])) > 0.01  # u
 
 
 def test_a_changed_parameter_is_seen(fmu_dir, references, host):

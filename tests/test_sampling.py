@@ -11,8 +11,9 @@ import pytest
 from fmpy.fmi1 import FMICallException
 
 from wmr_cosim.components.build import fmu_path
-from wmr_cosim.components.fmi2 import StepRefused
-from wmr_cosim.components.pifc_fmu.wmr_pifc import WmrPifc
+from wmr_cosim.components.fmi2 import StepRefused, slave_class
+from wmr_cosim.components.interface import samples_in_step
+from wmr_cosim.components.registry import COMPONENTS
 
 from conftest import get, set_
 
@@ -103,7 +104,7 @@ def test_a_step_that_is_no_whole_multiple_is_refused_and_changes_nothing(fmu_dir
 
 
 def initialized_pifc():
-    s = WmrPifc(instance_name="C-1")
+    s = slave_class(COMPONENTS["pifc"])(instance_name="C-1")
     s.setup_experiment(0.0)
     s.enter_initialization_mode()
     s.exit_initialization_mode()
@@ -124,7 +125,7 @@ def test_refusal_names_the_step_h_and_the_nearest_allowed_steps(step, nearest):
     s = initialized_pifc()
     with pytest.raises(StepRefused, match=f"communication step {step:g} s is not a whole multiple of the sampling "
                                           r"period h = 0.1 s.*" + nearest + "$"):
-        s.samples_in_step(step, 0.1)
+        samples_in_step(step, 0.1)
     assert s.do_step(0.0, step) is False
     assert s.u == 0.0  # nothing sampled
 
@@ -132,4 +133,4 @@ def test_refusal_names_the_step_h_and_the_nearest_allowed_steps(step, nearest):
 @pytest.mark.parametrize("step, n", [(0.1, 1), (0.2, 2), (0.1 * 3, 3), (1.6, 16), (0.1 * (1 + 1e-10), 1),
                                      (1200.0, 12000)])
 def test_whole_multiples_within_the_tolerance_give_their_number_of_samples(step, n):
-    assert initialized_pifc().samples_in_step(step, 0.1) == n
+    assert samples_in_step(step, 0.1) == n

@@ -9,8 +9,7 @@ from lxml import etree
 
 from wmr_cosim.cli import main
 from wmr_cosim.components.build import fmu_path
-from wmr_cosim.components.pifc_fmu import interface as pifc_interface
-from wmr_cosim.components.plant_fmu import interface as plant_interface
+from wmr_cosim.components.registry import COMPONENTS
 from wmr_cosim.core import paper_case
 from wmr_cosim.core.errors import UserError
 from wmr_cosim.ssp.model import MasterSettings
@@ -87,7 +86,7 @@ def test_connectors_are_the_fmu_inputs_and_outputs(ssp):
     structure = read_structure(ssp)
     plant = structure.component("plant")
     assert [(c.name, c.kind, c.type, c.unit) for c in plant.connectors] == [
-        (v.name, v.causality, "Real", v.unit) for v in plant_interface.VARIABLES if v.causality in ("input", "output")]
+        (v.name, v.causality, "Real", v.unit) for v in COMPONENTS["plant"].variables if v.causality in ("input", "output")]
     assert [c.name for c in structure.component("pifc_theta").connectors] == ["r", "y", "u", "r_f", "e"]
     assert {c.unit for comp in structure.components for c in comp.connectors} - {None} <= set(structure.units)
     assert structure.units["m/s"] == {"m": 1, "s": -1}
@@ -114,7 +113,7 @@ def test_parameter_values_are_the_paper_case(ssp):
 
 def test_parameters_carry_type_and_unit_of_the_fmu_variable(ssp):
     structure = read_structure(ssp)
-    units = {v.name: (v.type, v.unit) for v in pifc_interface.VARIABLES}
+    units = {v.name: (v.type, v.unit) for v in COMPONENTS["pifc"].variables}
     for entry in structure.component("pifc_v").parameter_sets[0][1]:
         assert (entry.type, entry.unit) == units[entry.name]
         assert type(entry.value) is (int if entry.type == "Integer" else float)

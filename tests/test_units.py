@@ -8,7 +8,7 @@ from lxml import etree
 from wmr_cosim.cli import main
 from wmr_cosim.components.build import fmu_path
 from wmr_cosim.components.interface import UNITS
-from wmr_cosim.components.pifc_fmu import interface as pifc_interface
+from wmr_cosim.components.registry import COMPONENTS
 from wmr_cosim.core.errors import UserError
 from wmr_cosim.orchestrator.system import load_system
 from wmr_cosim.ssp.model import Connection
@@ -38,7 +38,7 @@ def test_pifc_declares_no_unit_for_what_is_in_the_loop_units(fmu_dir):
     assert {name: unit for name, unit in units.items() if unit is not None} == {
         "beta": "1", "T_sigma": "s", "h": "s", "m": "1", "n": "1", "p": "1", "lambda": "1"}
     assert defined == {"1", "s"}  # UnitDefinitions: the units used, no more
-    assert {v.name: v.unit for v in pifc_interface.VARIABLES if v.type == "Real"} == units
+    assert {v.name: v.unit for v in COMPONENTS["pifc"].variables if v.type == "Real"} == units
 
 
 def wiring(fmu_dir, tmp_path, change):

@@ -88,7 +88,7 @@ LOADER = {"libpython": "/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0", "python
 def test_every_artefact_build_makes_passes(fmu_dir, paper_ssp, capsys):
     status, out, err = run(capsys, fmu_dir)
     assert [line for line in out if ": OK (" not in line] == [] and (status, err) == (0, [])
-    names = sorted([f"{COMPONENTS[n].module}.fmu" for n in COMPONENTS] + ["paper_case.ssp"])
+    names = sorted([f"{COMPONENTS[n].model_name}.fmu" for n in COMPONENTS] + ["paper_case.ssp"])
     assert sorted(line.split(": OK")[0].rsplit("/", 1)[-1] for line in out) == names
 
 

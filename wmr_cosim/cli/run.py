@@ -42,7 +42,8 @@ def add_commands(subparsers):
                    "of one archive, and expansion ratio of a member over 1 MiB (default member=512M,total=2G,"
                    "ratio=200; SIZE in bytes or with k, M, G)")
     p.add_argument("--in-process", action="store_true",
-                   help="run the loop of Fig. 3 from the core math, without FMUs (same parameters and columns)")
+                   help="run the system from the core math of its components, without FMUs (same parameters, order "
+                   "and columns)")
     p.add_argument("--no-plots", action="store_true", help="do not write the figures")
     p.add_argument("--quiet", action="store_true", help="print only errors")
 

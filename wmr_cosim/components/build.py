@@ -8,8 +8,8 @@ That copy travels as a package whose name is unique to its content,
 every FMU in a process shares Python's table of modules, so a host that has wmr-cosim
 installed (our own orchestrator, a notebook) still runs the FMU's code, and two builds
 of one component (other versions, other defaults) loaded into one process each run
-their own.  The shipped modules import each other relatively; only the slave module's
-imports of ``wmr_cosim`` are renamed when it is staged.
+their own.  The shipped modules import each other relatively; the slave module,
+``components/<name>_fmu/wmr_<name>.py``, is written here from the component's declaration.
 
 pythonfmu's entry module (``resources/<slavemodule.txt>.py``) is named the same way,
 ``wmr_<component>_<12 hex digits>``: pythonfmu imports it by that name, so a shared name
@@ -34,7 +34,6 @@ import contextlib
 import hashlib
 import html
 import json
-import re
 import shutil
 import sys
 import tempfile
@@ -47,60 +46,32 @@ from ..fileio import atomic_write
 from . import loader
 from .interface import unit_label
 from .record import FINGERPRINT_MEMBER, build_record
+from .registry import COMPONENTS
 
-__all__ = ["COMPONENTS", "Component", "BuildResult", "build_fmu", "build_all", "fmu_path", "fingerprint_of", "fingerprint_in",
+__all__ = ["COMPONENTS", "BuildResult", "build_fmu", "build_all", "fmu_path", "fingerprint_of", "fingerprint_in",
            "build_record", "FINGERPRINT_MEMBER"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent.parent  # wmr_cosim/
 
 
-@dataclass(frozen=True)
-class Component:
-    """One FMU type: its folder ``<name>_fmu``, slave module ``wmr_<name>`` and pythonfmu options."""
-
-    name: str
-    variable_step: bool
-
-    @property
-    def module(self):
-        return f"wmr_{self.name}"
-
-    @property
-    def folder(self):
-        return PACKAGE_DIR / "components" / f"{self.name}_fmu"
-
-    def runtime_package(self, fingerprint):
-        """The package the FMU's code travels in: unique to the FMU's content (module docstring)."""
-        return f"_wmr_{self.name}_{fingerprint[:12]}"
-
-    def entry_module(self, fingerprint):
-        """pythonfmu's slave module (``resources/slavemodule.txt``), unique like the package."""
-        return f"{self.module}_{fingerprint[:12]}"
-
-    @property
-    def slave_class(self):
-        """The name of the slave class in ``<folder>/<module>.py``."""
-        found = re.search(r"^class (\w+)\(Fmi2Slave\):", self.slave_source(), re.MULTILINE)
-        if found is None:
-            raise ValueError(f"{self.module}.py declares no 'class ...(Fmi2Slave):'")
-        return found.group(1)
-
-    def slave_source(self):
-        return (self.folder / f"{self.module}.py").read_text()
-
-    @property
-    def options(self):
-        return {"canHandleVariableCommunicationStepSize": self.variable_step,
-                "canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
+def _folder(component):
+    return PACKAGE_DIR / "components" / f"{component.name}_fmu"
 
 
-# Sampled components accept only their sampling period as communication step.
-COMPONENTS = {
-    "plant": Component("plant", variable_step=True),
-    "pifc": Component("pifc", variable_step=False),
-    "planner": Component("planner", variable_step=False),
-    "disturbance": Component("disturbance", variable_step=True),
-}
+def _runtime_package(component, fingerprint):
+    """The package the FMU's code travels in: unique to the FMU's content (module docstring)."""
+    return f"_wmr_{component.name}_{fingerprint[:12]}"
+
+
+def _entry_module_name(component, fingerprint):
+    """pythonfmu's slave module (``resources/slavemodule.txt``), unique like the package."""
+    return f"{component.model_name}_{fingerprint[:12]}"
+
+
+def _options(component):
+    # A sampled component accepts only whole multiples of its sampling period as communication step.
+    return {"canHandleVariableCommunicationStepSize": not component.sampled,
+            "canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
 
 
 @dataclass(frozen=True)
@@ -112,7 +83,7 @@ class BuildResult:
 
 def fmu_path(out_dir, name):
     """Where ``build`` puts the FMU of component ``name``."""
-    return Path(out_dir) / f"{COMPONENTS[name].module}.fmu"
+    return Path(out_dir) / f"{COMPONENTS[name].model_name}.fmu"
 
 
 def _shipped_files(component):
@@ -122,8 +93,8 @@ def _shipped_files(component):
         (PACKAGE_DIR / "components" / "__init__.py", "components/__init__.py"),
         (PACKAGE_DIR / "components" / "interface.py", "components/interface.py"),
         (PACKAGE_DIR / "components" / "fmi2.py", "components/fmi2.py"),
-        (component.folder / "__init__.py", f"components/{component.folder.name}/__init__.py"),
-        (component.folder / "interface.py", f"components/{component.folder.name}/interface.py"),
+        (_folder(component) / "__init__.py", f"components/{_folder(component).name}/__init__.py"),
+        (_folder(component) / "component.py", f"components/{_folder(component).name}/component.py"),
     ]
     return files
 
@@ -148,9 +119,9 @@ def _entry_module(component, package):
     pythonfmu also releases, at every instantiation, one reference to this module's globals
     that it never took; ``hold_namespace`` keeps one in its place.
     """
-    slave = f"{package}.components.{component.folder.name}.{component.module}"
-    name = component.slave_class
-    return (f'"""pythonfmu\'s entry to the {component.module} FMU: the slave class {name} of {slave}.\n\n'
+    slave = f"{package}.components.{_folder(component).name}.{component.model_name}"
+    name = component.slave_class_name
+    return (f'"""pythonfmu\'s entry to the {component.model_name} FMU: the slave class {name} of {slave}.\n\n'
             "pythonfmu runs this text again at every fmi2Instantiate: it must leave no class in its\n"
             'locals (wmr_cosim.components.build._entry_module says why).\n"""\n\n'
             f"global {name}\nfrom {slave} import {name}\n\n"
@@ -158,21 +129,31 @@ def _entry_module(component, package):
             f"{name}.hold_namespace(globals())\n")
 
 
+def _slave_module(component):
+    """The text of the FMU's slave module: the slave class of the component's declaration."""
+    name = component.slave_class_name
+    return (f'"""Slave of the {component.model_name} FMU: the declaration in component.py behind FMI 2.0."""\n\n'
+            "from ..fmi2 import ComponentSlave\n"
+            "from .component import COMPONENT\n\n\n"
+            f"class {name}(ComponentSlave):\n"
+            "    COMPONENT = COMPONENT\n")
+
+
 def _stage(component, stage_dir, fingerprint=_UNNAMED):
     """Write pythonfmu's slave module and the runtime package into ``stage_dir``; return the slave path.
 
-    The slave class's module goes inside the package, as ``components/<folder>/<module>.py``."""
-    package_name = component.runtime_package(fingerprint)
+    The slave class's module goes inside the package, as ``components/<folder>/<model>.py``."""
+    package_name = _runtime_package(component, fingerprint)
     package = stage_dir / package_name
     (package / "components").mkdir(parents=True)
-    (package / "__init__.py").write_text(f'"""Code of the {component.module} FMU (a copy of wmr_cosim)."""\n')
+    (package / "__init__.py").write_text(f'"""Code of the {component.model_name} FMU (a copy of wmr_cosim)."""\n')
     for source, target in _shipped_files(component):
         destination = package / target
         destination.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(source, destination)
-    slave_class = package / "components" / component.folder.name / f"{component.module}.py"
-    slave_class.write_text(re.sub(r"\bwmr_cosim\b", package_name, component.slave_source()))
-    entry = stage_dir / f"{component.entry_module(fingerprint)}.py"
+    (package / "components" / _folder(component).name / f"{component.model_name}.py").write_text(
+        _slave_module(component))
+    entry = stage_dir / f"{_entry_module_name(component, fingerprint)}.py"
     entry.write_text(_entry_module(component, package_name))
     return entry
 
@@ -184,11 +165,11 @@ def fingerprint_of(stage_dir, component, plan):
     import pythonfmu
 
     digest = hashlib.sha256()
-    digest.update(f"pythonfmu {pythonfmu.__version__}\n{sorted(component.options.items())}\n".encode())
+    digest.update(f"pythonfmu {pythonfmu.__version__}\n{sorted(_options(component).items())}\n".encode())
     digest.update(plan.fingerprint().encode())
     for path in sorted(p for p in stage_dir.rglob("*.py")):
         digest.update(path.relative_to(stage_dir).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
-    digest.update((component.folder / "README.md").read_bytes())  # shipped as documentation
+    digest.update((_folder(component) / "README.md").read_bytes())  # shipped as documentation
     return digest.hexdigest()
 
 
@@ -198,20 +179,18 @@ def fingerprint_in(fmu):
 
 def _documentation(component, doc_dir):
     """documentation/index.html: the component README and its interface table."""
-    import importlib
-
-    interface = importlib.import_module(f"wmr_cosim.components.{component.folder.name}.interface")
     rows = "\n".join(
         "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>".format(
             html.escape(v.name), v.causality, html.escape(unit_label(v)),
             "calculated" if v.start is None else f"{v.start:.10g}", html.escape(v.description))
-        for v in interface.VARIABLES
+        for v in component.variables
     )
-    readme = (component.folder / "README.md").read_text()
+    readme = (_folder(component) / "README.md").read_text()
+    model = component.model_name
     doc_dir.mkdir()
     (doc_dir / "index.html").write_text(
-        f"<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>{component.module}</title></head><body>\n"
-        f"<h1>{component.module}</h1>\n<p>{html.escape(interface.DESCRIPTION)}</p>\n"
+        f"<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>{model}</title></head><body>\n"
+        f"<h1>{model}</h1>\n<p>{html.escape(component.description)}</p>\n"
         "<table border='1'><tr><th>name</th><th>causality</th><th>unit</th><th>default</th>"
         f"<th>description</th></tr>\n{rows}\n</table>\n<h2>README</h2>\n<pre>{html.escape(readme)}</pre>\n"
         "</body></html>\n"
@@ -222,7 +201,7 @@ def _documentation(component, doc_dir):
 def _isolated_imports(component, fingerprint):
     """pythonfmu imports the staged slave to describe it: undo its traces afterwards."""
     before_path = list(sys.path)
-    entry, package = component.entry_module(fingerprint), component.runtime_package(fingerprint)
+    entry, package = _entry_module_name(component, fingerprint), _runtime_package(component, fingerprint)
     try:
         yield
     finally:
@@ -242,7 +221,7 @@ def build_fmu(name, out_dir, force=False):
     component = COMPONENTS[name]
     out_dir = Path(out_dir)
     target = fmu_path(out_dir, name)
-    with tempfile.TemporaryDirectory(prefix=f"{component.module}_") as tmp:
+    with tempfile.TemporaryDirectory(prefix=f"{component.model_name}_") as tmp:
         tmp = Path(tmp)
         unnamed = tmp / "unnamed"
         unnamed.mkdir()
@@ -263,9 +242,9 @@ def build_fmu(name, out_dir, force=False):
             FmuBuilder.build_FMU(
                 slave,
                 dest=partial,
-                project_files=[stage_dir / component.runtime_package(fingerprint)],
+                project_files=[stage_dir / _runtime_package(component, fingerprint)],
                 documentation_folder=doc_dir,
-                **component.options,
+                **_options(component),
             )
         with zipfile.ZipFile(partial) as z:
             guid = ET.fromstring(z.read("modelDescription.xml")).get("guid")
@@ -307,5 +286,5 @@ def _install_loader(fmu, plan, tmp, guid):
 
 
 def build_all(out_dir, force=False):
-    """Build all four FMUs; returns a list of :class:`BuildResult`."""
+    """Build the FMUs of all components; returns a list of :class:`BuildResult`."""
     return [build_fmu(name, out_dir, force=force) for name in COMPONENTS]

@@ -1,8 +1,8 @@
 """The FMI 2.0 glue shared by every component: pythonfmu's slave plus what an FMU of this project needs.
 
-A component's slave module declares ``class WmrX(Fmi2Slave):`` with its interface
-table (``VARIABLES``) and two methods, ``initialize()`` (parameters -> core objects)
-and ``step(t, dt)``.  The base class here:
+A component's slave class is :func:`slave_class` of its declaration
+(:class:`~.interface.Component`): :class:`ComponentSlave` makes the component's block from
+the parameters at the end of initialization and steps it.  The base class here:
 
 * registers the variables from the table, with descriptions, SI units, Integer ranges
   and start values;
@@ -49,9 +49,10 @@ from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 
 from ..core.errors import WmrError
-from .interface import UNITS
+from .interface import COMMUNICATION_STEP_TOLERANCE, UNITS, StepRefused
 
-__all__ = ["Fmi2Slave", "StepRefused", "COMMUNICATION_STEP_TOLERANCE", "REFUSAL_VR", "LOADER_MANIFEST"]
+__all__ = ["Fmi2Slave", "ComponentSlave", "slave_class", "StepRefused", "COMMUNICATION_STEP_TOLERANCE",
+           "REFUSAL_VR", "LOADER_MANIFEST"]
 
 # Read by the loader after a call the slave may refuse: bit 0 the call was refused (and
 # logged), bit 1 the instance is initialized.  Outside every FMU's value references.
@@ -59,18 +60,11 @@ REFUSAL_VR = 2**31 - 1
 # Present in the resources of an FMU whose binary is the loader.
 LOADER_MANIFEST = "wmr_cosim_loader.json"
 
-# Relative tolerance when comparing a communication step with a sampling period.
-COMMUNICATION_STEP_TOLERANCE = 1e-9
-
 _TYPES = {"Real": Real, "Integer": Integer}
 
 # One reference to the slave module's globals per instantiation, in place of the one pythonfmu
 # releases without having taken it (see Fmi2Slave.hold_namespace).
 _HELD_NAMESPACES = []
-
-
-class StepRefused(Exception):
-    """doStep cannot be done as asked; nothing changed (reported as fmi2Discard)."""
 
 
 class Fmi2Slave(_PythonFmuSlave):
@@ -165,28 +159,6 @@ class Fmi2Slave(_PythonFmuSlave):
     def parameter_values(self):
         """The current parameter values as a dict name -> value."""
         return {s.name: getattr(self, s.name) for s in self.VARIABLES if s.causality == "parameter"}
-
-    def sampling_period(self, h):
-        """Note the sampling period ``h`` (s) of a sampled component, at initialization."""
-        self.h = h
-        self.one_sample_tolerance = COMMUNICATION_STEP_TOLERANCE * h
-
-    def samples_in_step(self, step_size, h):
-        """N for a communication step of N h (N a whole number >= 1); any other step is refused.
-
-        A sampled component given N h takes N samples with its inputs held over the
-        step (docs/cosimulation.md): it is a sampled controller behind a zero-order hold
-        at the communication step.
-        """
-        n = round(step_size / h) if step_size > 0.0 and math.isfinite(step_size) else 0
-        if n >= 1 and abs(step_size - n * h) <= COMMUNICATION_STEP_TOLERANCE * step_size:
-            return n
-        below = math.floor(step_size / h) if n else 0
-        nearest = f"{below * h:g} s or {(below + 1) * h:g} s" if below >= 1 else f"{h:g} s"
-        raise StepRefused(
-            f"communication step {step_size:g} s is not a whole multiple of the sampling period h = {h:g} s: "
-            f"this component samples at h and accepts N h (N = 1, 2, ...); the nearest allowed steps are {nearest}"
-        )
 
     # -- FMI calls ----------------------------------------------------------------------
 
@@ -459,6 +431,47 @@ class Fmi2Slave(_PythonFmuSlave):
             self._get_real.clear()
             self._set_real.clear()  # parameters writable again, or no longer
         self.initialized = state.initialized
+
+
+class ComponentSlave(Fmi2Slave):
+    """The slave of a declared component (``COMPONENT``, a :class:`~.interface.Component`): its block behind FMI."""
+
+    COMPONENT = None
+
+    def __init_subclass__(cls, **kwargs):
+        component = cls.COMPONENT
+        cls.MODEL_NAME = component.model_name
+        cls.VARIABLES = component.variables
+        cls.STOP_TIME = component.stop_time
+        cls.description = component.description
+        cls._OUTPUTS = component.outputs
+        cls._SETTABLE = tuple(v.name for v in component.variables if v.causality in ("parameter", "input"))
+        super().__init_subclass__(**kwargs)
+
+    def parameters_changed(self):
+        self.__dict__.update(self.COMPONENT.block.preview(self.parameter_values()))
+
+    def calculated_parameters(self):
+        return self.COMPONENT.block.calculated(self.parameter_values())
+
+    def initialize(self):
+        values = {name: getattr(self, name) for name in self._SETTABLE}
+        self.block = self.COMPONENT.block(values, self.start_time)
+        self.__dict__.update(zip(self._OUTPUTS, self.block.outputs()))
+
+    def step(self, current_time, step_size):
+        self.__dict__.update(zip(self._OUTPUTS, self.block.step(current_time, step_size, self._input_values(self))))
+
+    def core_state(self):
+        return self.block.get_state()
+
+    def restore_core_state(self, state):
+        self.block.set_state(state)
+
+
+def slave_class(component):
+    """The slave class of ``component``, as the FMU's slave module defines it."""
+    return type(component.slave_class_name, (ComponentSlave,), {"COMPONENT": component, "__module__": __name__})
 
 
 class _StateLayout:

@@ -1,16 +1,25 @@
-"""How a component's FMI interface is declared: one :class:`Variable` per FMU variable.
+"""How a component is declared: one :class:`Component` with its :class:`Variable` table and :class:`Block`.
 
-Each component folder has an ``interface.py`` with a tuple ``VARIABLES`` of these
-and a function that turns parameter values into the core's parameter objects.  The
-FMI glue (:mod:`.fmi2`), the README tables and the in-process simulation all read
-the same table, so the interface is written once.
+Each component folder ``<name>_fmu`` has a ``component.py`` that binds ``COMPONENT``:
+its name, description, one :class:`Variable` per FMU variable, the stop time of its
+DefaultExperiment, and its block, the class that makes the core objects from parameter
+values and steps them.  The FMU slave (:mod:`.fmi2`), the builder, the README tables,
+the SSP writer, the reference results and the in-process run all read that one
+declaration; :mod:`.registry` lists the components.
 
 Standard library only: this module travels inside every FMU.
 """
 
+import math
 from collections import namedtuple
+from dataclasses import dataclass
 
 __all__ = [
+    "Component",
+    "Block",
+    "StepRefused",
+    "COMMUNICATION_STEP_TOLERANCE",
+    "samples_in_step",
     "Variable",
     "UNITS",
     "parameter",
@@ -83,3 +92,133 @@ def interface_table(variables):
         default = "calculated" if v.start is None else f"{v.start:.10g}"
         lines.append(f"| `{v.name}` | {v.causality} | {unit_label(v)} | {default} | {v.description} |")
     return "\n".join(lines) + "\n"
+
+
+# -- the declaration -------------------------------------------------------------------------
+
+# Relative tolerance when comparing a communication step with a sampling period.
+COMMUNICATION_STEP_TOLERANCE = 1e-9
+
+
+class StepRefused(Exception):
+    """A step cannot be done as asked; nothing changed (an FMU reports it as fmi2Error)."""
+
+
+def samples_in_step(step_size, h):
+    """N for a communication step of N h (N a whole number >= 1); any other step is refused.
+
+    A sampled component given N h takes N samples with its inputs held over the step
+    (docs/cosimulation.md): it is a sampled block behind a zero-order hold at the
+    communication step.
+    """
+    n = round(step_size / h) if step_size > 0.0 and math.isfinite(step_size) else 0
+    if n >= 1 and abs(step_size - n * h) <= COMMUNICATION_STEP_TOLERANCE * step_size:
+        return n
+    below = math.floor(step_size / h) if n else 0
+    nearest = f"{below * h:g} s or {(below + 1) * h:g} s" if below >= 1 else f"{h:g} s"
+    raise StepRefused(
+        f"communication step {step_size:g} s is not a whole multiple of the sampling period h = {h:g} s: "
+        f"this component samples at h and accepts N h (N = 1, 2, ...); the nearest allowed steps are {nearest}"
+    )
+
+
+class Block:
+    """The core objects of one element behind the interface every host of a component uses.
+
+    A block is made at the end of initialization from ``values``, the element's parameter and
+    input values by name, and the start time.  :meth:`outputs` gives the outputs in the order of
+    the component's output variables; :meth:`step` advances over one communication step with
+    the inputs (in the order of the input variables) held.  A sampled block sets
+    ``sampling_period`` and defines :meth:`sample` (one sample at ``t``); a step of N h takes N
+    samples, any other step is refused.  A continuous block defines :meth:`advance`.
+    """
+
+    sampling_period = None  # s, for a sampled block
+
+    @staticmethod
+    def core(values):
+        """The core's parameter objects from parameter values (validates them)."""
+        raise NotImplementedError
+
+    @staticmethod
+    def preview(values):
+        """The outputs the parameters fix before initialization (e.g. the initial state): name -> value."""
+        return {}
+
+    @staticmethod
+    def calculated(values):
+        """The calculated parameters for these parameter values: name -> value."""
+        return {}
+
+    def outputs(self):
+        raise NotImplementedError
+
+    def advance(self, t, h, inputs):
+        """A continuous block: advance from ``t`` over ``h``; returns the outputs."""
+        raise NotImplementedError
+
+    def sample(self, t, inputs):
+        """A sampled block: one sample at ``t``; returns the outputs it then holds."""
+        raise NotImplementedError
+
+    def step(self, t, step_size, inputs):
+        """Advance from ``t`` over ``step_size`` with ``inputs`` held; returns the outputs."""
+        h = self.sampling_period
+        if h is None:
+            return self.advance(t, step_size, inputs)
+        if abs(step_size - h) <= COMMUNICATION_STEP_TOLERANCE * h:
+            return self.sample(t, inputs)
+        n = samples_in_step(step_size, h)
+        for i in range(n - 1):
+            self.sample(t + i * h, inputs)
+        return self.sample(t + (n - 1) * h, inputs)
+
+    def get_state(self):
+        """What the next step depends on beyond the parameters, as immutable plain data."""
+        return None
+
+    def set_state(self, state):
+        """Put back what :meth:`get_state` returned, into a block made from the same parameters."""
+
+
+@dataclass(frozen=True)
+class Component:
+    """One FMU type: everything the builder, the slave, the SSP and the in-process run need of it.
+
+    ``name`` is the folder's (``<name>_fmu``); the FMU's model is ``wmr_<name>``.  A ``sampled``
+    component accepts only whole multiples of its sampling period as communication step.
+    """
+
+    name: str
+    description: str
+    variables: tuple
+    block: type
+    stop_time: float  # of the FMU's DefaultExperiment: what a host runs the FMU alone for
+    sampled: bool
+
+    @property
+    def model_name(self):
+        return f"wmr_{self.name}"
+
+    @property
+    def slave_class_name(self):
+        """``wmr_is_positioning`` -> ``WmrIsPositioning``."""
+        return "".join(part.capitalize() for part in self.model_name.split("_"))
+
+    def names(self, causality):
+        return tuple(v.name for v in self.variables if v.causality == causality)
+
+    @property
+    def inputs(self):
+        return self.names("input")
+
+    @property
+    def outputs(self):
+        return self.names("output")
+
+    def defaults(self):
+        """Parameter and input values when a host sets none: the start values of the table."""
+        return {v.name: v.start for v in self.variables if v.causality in ("parameter", "input")}
+
+    def parameter_defaults(self):
+        return {v.name: v.start for v in self.variables if v.causality == "parameter"}

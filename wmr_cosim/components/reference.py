@@ -16,7 +16,8 @@ the outputs after it; the first row holds the outputs after initialization, the 
 those after ``doStep(t_k, h)``. With fmpy: ``fmpy simulate <model>.fmu --input-file
 <model>_in.csv --output-interval <StepSize> --stop-time <StopTime>``.
 
-The reference outputs are computed here from the core math in this process, never by
+Each component's case is ``reference_case()`` in its folder, ``<name>_fmu/reference.py``
+(not shipped inside the FMU).  The reference outputs are computed from the core math in this process, never by
 running the FMU, so a comparison with the FMU compares two independent paths (the FMU's
 own copy of the core behind pythonfmu and a host's FMI calls against the core itself).
 The inputs are chosen to exercise each model:
@@ -30,21 +31,17 @@ The inputs are chosen to exercise each model:
 * disturbance: eq. (20) over its six switching times.
 """
 
+import importlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..core.pifc import MODE_FUZZY, PIFuzzyController
-from ..core.plant import WheeledMobileRobot, lag_integrator_response
-from ..core.planner import OuterLoop
 from ..fileio import atomic_write
-from .build import COMPONENTS, BuildResult
-from .disturbance_fmu import interface as disturbance_interface
-from .pifc_fmu import interface as pifc_interface
-from .planner_fmu import interface as planner_interface
-from .plant_fmu import interface as plant_interface
+from .build import BuildResult
+from .registry import COMPONENTS
 
-__all__ = ["ReferenceCase", "REFERENCES", "reference_case", "reference_files", "write_reference_results",
+__all__ = ["ReferenceCase", "reference_case", "default_core", "piecewise_inputs", "piecewise_value", "sample_time",
+           "reference_files", "write_reference_results",
            "read_ref_opt", "SUFFIXES"]
 
 SUFFIXES = ("_in.csv", "_ref.csv", "_ref.opt")
@@ -67,16 +64,17 @@ class ReferenceCase:
     outputs: tuple
 
 
-def _defaults(interface):
-    """The FMU's parameter values when a host sets none: the start values of its interface table."""
-    return {v.name: v.start for v in interface.VARIABLES if v.causality == "parameter"}
+def default_core(name, **changes):
+    """The core objects of component ``name`` with the parameter values a host gets when it sets none."""
+    component = COMPONENTS[name]
+    return component.block.core({**component.parameter_defaults(), **changes})
 
 
-def _time(k, h):
+def sample_time(k, h):
     return k * h  # as fmpy computes its communication points: start + n h, not a running sum
 
 
-def _steps(schedule, k):
+def piecewise_value(schedule, k):
     """The value of a piecewise-constant signal at sample k; ``schedule`` is ((from sample, value), ...)."""
     value = 0.0
     for start, level in schedule:
@@ -93,12 +91,12 @@ def _input_rows(n, h, held, left):
         values = held(k)
         before = left(k) if k else values
         if before != values:
-            rows.append((_time(k, h),) + tuple(before))
-        rows.append((_time(k, h),) + tuple(values))
+            rows.append((sample_time(k, h),) + tuple(before))
+        rows.append((sample_time(k, h),) + tuple(values))
     return rows
 
 
-def _piecewise_inputs(n, h, schedules, base=None):
+def piecewise_inputs(n, h, schedules, base=None):
     """Inputs that are ``base[k]`` (sampled, continuous) plus piecewise-constant steps.
 
     Returns ``(held, rows)``: the values applied over each step k, and the ``_in.csv`` rows.
@@ -106,96 +104,21 @@ def _piecewise_inputs(n, h, schedules, base=None):
     base = base or (lambda k: (0.0,) * len(schedules))
 
     def held(k):
-        return tuple(b + _steps(s, k) for b, s in zip(base(k), schedules))
+        return tuple(b + piecewise_value(s, k) for b, s in zip(base(k), schedules))
 
     def left(k):
-        return tuple(b + _steps(s, k - 1) for b, s in zip(base(k), schedules))
+        return tuple(b + piecewise_value(s, k - 1) for b, s in zip(base(k), schedules))
 
     return [held(k) for k in range(n + 1)], _input_rows(n, h, held, left)
 
 
-# -- the four cases ------------------------------------------------------------------------------
+# -- the cases: ``reference_case()`` in each component's ``<name>_fmu/reference.py`` ----------------
 
 
-def plant_case():
-    """Model (1) driven by piecewise-constant u1, u2, d1, d2 over 20 s."""
-    h, n = 0.1, 200
-    params, state = plant_interface.core_objects(_defaults(plant_interface))
-    schedules = (
-        ((0, 0.2), (50, -0.1), (120, 0.0), (160, 0.3)),  # u1: accelerate, brake, coast, accelerate
-        ((20, 0.3), (80, -0.5), (120, 0.2), (160, 0.0)),  # u2: turn left, right, left
-        ((50, 0.05), (120, 0.0)),  # d1
-        ((80, 0.1), (120, -0.1), (160, 0.0)),  # d2
-    )
-    held, in_rows = _piecewise_inputs(n, h, schedules)
-    robot = WheeledMobileRobot(params, state)
-    out_rows = [(0.0,) + tuple(robot.state)]
-    for k in range(n):
-        out_rows.append((_time(k + 1, h),) + tuple(robot.advance(*held[k], h)))  # inputs held over the step
-    return ReferenceCase("wmr_plant", 0.0, _time(n, h), h, (("u1", "u2", "d1", "d2"), in_rows),
-                         (("x", "y", "theta", "v", "a_v", "omega"), out_rows))
-
-
-def pifc_case(mode=MODE_FUZZY):
-    """The PI-FC (default parameters, C-1) on reference steps, y from the nominal plant (2) in closed loop.
-
-    ``mode`` 1 gives the same case for the linear PI (17); the FMU's reference is the fuzzy one.
-    """
-    values = dict(_defaults(pifc_interface), mode=mode)
-    params = pifc_interface.core_parameters(values)
-    h, n = params.h, 300
-    schedule = ((10, 1.0), (150, -0.5))  # r: step up at 1 s, down at 15 s (|e| passes B_e: saturation)
-    controller = PIFuzzyController(params)
-    y, rate = 0.0, 0.0
-    samples = []
-    out_rows = [(0.0, 0.0, 0.0, 0.0)]  # at rest after initialization: u_-1 = 0, e_-1 = 0
-    for k in range(n + 1):
-        samples.append(y)
-        if k < n:
-            u = controller.step(_steps(schedule, k), y)
-            out_rows.append((_time(k + 1, h), u, controller.r_f, controller.e))
-            y, rate = lag_integrator_response(y, rate, params.k_p * u, params.T_sigma, h)  # (2), u held
-    _, in_rows = _piecewise_inputs(n, h, (schedule, ()), base=lambda k: (0.0, samples[k]))
-    return ReferenceCase("wmr_pifc", 0.0, _time(n, h), h, (("r", "y"), in_rows), (("u", "r_f", "e"), out_rows))
-
-
-def planner_case():
-    """The planner on the robot's pose of the paper case, pushed 0.3 m in x from 20 s to 21 s."""
-    from ..core.closed_loop import paper_case_setup, simulate_closed_loop
-
-    params = planner_interface.core_parameters(_defaults(planner_interface))
-    h, n = params.h, 300
-    _, loop = simulate_closed_loop(paper_case_setup(), stop_time=_time(n, h), step=h)
-    pose = list(zip(loop["plant.x"], loop["plant.y"], loop["plant.theta"]))
-    push = ((200, 0.3), (210, 0.0))  # |e_x| > eps_x: the correction branch e_x / h of (3)
-    held, in_rows = _piecewise_inputs(n, h, (push, (), ()), base=lambda k: pose[k])
-    planner = OuterLoop(params)
-    planner.initialize(*held[0])
-    names = ("x_r", "y_r", "v_r", "theta_r", "e_x", "e_y")
-    out_rows = [(0.0,) + tuple(getattr(planner, name) for name in names)]
-    for k in range(n):
-        out_rows.append((_time(k + 1, h),) + tuple(planner.step(_time(k, h), *held[k])))
-    return ReferenceCase("wmr_planner", 0.0, _time(n, h), h, (("x", "y", "theta"), in_rows), (names, out_rows))
-
-
-def disturbance_case():
-    """Eq. (20) with the default parameters, 0 to 1000 s in steps of 5 s."""
-    h, n = 5.0, 200
-    d1, d2 = disturbance_interface.core_profiles(_defaults(disturbance_interface))
-    # The value read after doStep(t_k, h) is d(t_k); the first row is d(t_0) after initialization.
-    out_rows = [(0.0, d1(0.0), d2(0.0))]
-    out_rows += [(_time(k + 1, h), d1(_time(k, h)), d2(_time(k, h))) for k in range(n)]
-    return ReferenceCase("wmr_disturbance", 0.0, _time(n, h), h, None, (("d1", "d2"), out_rows))
-
-
-# Component name (as in build.COMPONENTS) -> its reference case.
-REFERENCES = {"plant": plant_case, "pifc": pifc_case, "planner": planner_case, "disturbance": disturbance_case}
-assert set(REFERENCES) == set(COMPONENTS)
-
-
-def reference_case(name):
-    """The :class:`ReferenceCase` of component ``name``."""
-    return REFERENCES[name]()
+def reference_case(name, **options):
+    """The :class:`ReferenceCase` of component ``name`` (options: those of its ``reference_case``)."""
+    module = importlib.import_module(f"{__package__}.{name}_fmu.reference")
+    return module.reference_case(**options)
 
 
 # -- files ---------------------------------------------------------------------------------------
@@ -254,7 +177,7 @@ def write_reference_results(out_dir, force=False):
     """
     out_dir = Path(out_dir)
     results = []
-    for name in REFERENCES:
+    for name in COMPONENTS:
         for file_name, data in reference_files(reference_case(name)).items():
             target = out_dir / file_name
             if not force and target.is_file() and target.read_bytes() == data:

@@ -4,7 +4,7 @@
 * :mod:`.master` is the fixed-step master (Gauss-Seidel, Jacobi);
 * :mod:`.simulate` resolves the settings and runs an SSP: :func:`simulate_ssp`;
 * :mod:`.results` and :mod:`.plots` write what a run produced;
-* :mod:`.in_process` runs the loop of Fig. 3 from the core math, the reference.
+* :mod:`.in_process` runs a system from its components' core blocks, the reference.
 
 From Python::
 

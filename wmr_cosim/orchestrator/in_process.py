@@ -1,63 +1,24 @@
-"""``--in-process``: the loop of Fig. 3 run by the core math alone, with a system's parameters.
+"""``--in-process``: a system run from the core math alone, every element a block of its declared component.
 
 The parameters come from the same place as in a co-simulation (the FMUs' start values,
-the SSP's parameter bindings, ``--set``), the loop is :mod:`wmr_cosim.core.closed_loop`
-and the results have the same columns.  It is the reference the co-simulation is checked
-against, and a quick way to run the paper case without FMUs.
+the SSP's parameter bindings, ``--set``); each element's block is the one its FMU wraps
+(:class:`wmr_cosim.components.interface.Block`), stepped in the same order with the same
+algorithm as the master steps the FMUs, and the results have the same columns.  It runs
+any system whose elements are components of :mod:`wmr_cosim.components.registry`, and is
+the reference the co-simulation is checked against (for the paper case it equals
+:func:`wmr_cosim.core.closed_loop.simulate_closed_loop` to the bit).
 """
 
 import time
 
 import numpy as np
 
-from ..components.disturbance_fmu import interface as disturbance_interface
-from ..components.pifc_fmu import interface as pifc_interface
-from ..components.planner_fmu import interface as planner_interface
-from ..components.plant_fmu import interface as plant_interface
-from ..core.closed_loop import ClosedLoopSetup, simulate_closed_loop
+from ..components.interface import StepRefused, samples_in_step
+from ..components.registry import component_of_model
 from ..core.errors import UserError
 from .master import RunResult
 
-__all__ = ["fig3_roles", "in_process_setup", "simulate_in_process"]
-
-# The wiring of Fig. 3, by role: (source role, output) -> (target role, input).
-FIG3_LINKS = {
-    (("plant", "x"), ("planner", "x")), (("plant", "y"), ("planner", "y")),
-    (("plant", "theta"), ("planner", "theta")), (("planner", "v_r"), ("pifc_v", "r")),
-    (("plant", "v"), ("pifc_v", "y")), (("planner", "theta_r"), ("pifc_theta", "r")),
-    (("plant", "theta"), ("pifc_theta", "y")), (("pifc_v", "u"), ("plant", "u1")),
-    (("pifc_theta", "u"), ("plant", "u2")), (("disturbance", "d1"), ("plant", "d1")),
-    (("disturbance", "d2"), ("plant", "d2")),
-}
-
-
-def fig3_roles(system):
-    """Map the roles of Fig. 3 (planner, pifc_v, pifc_theta, plant, disturbance) to element names."""
-    by_model = {}
-    for e in system.elements:
-        by_model.setdefault(e.model_name, []).append(e.name)
-    roles = {}
-    for role, model in (("planner", "wmr_planner"), ("plant", "wmr_plant"), ("disturbance", "wmr_disturbance")):
-        if len(by_model.get(model, [])) != 1:
-            raise UserError(f"--in-process runs the loop of Fig. 3: it needs exactly one {model} element")
-        roles[role] = by_model[model][0]
-    feeds = {link.target: link.source for link in system.links}
-    for role, plant_input in (("pifc_v", "u1"), ("pifc_theta", "u2")):
-        source = feeds.get((roles["plant"], plant_input))
-        if source is None or system.element(source[0]).model_name != "wmr_pifc":
-            raise UserError(f"--in-process runs the loop of Fig. 3: {roles['plant']}.{plant_input} must be fed "
-                            "by a wmr_pifc element")
-        roles[role] = source[0]
-    names = {v: k for k, v in roles.items()}
-    actual = {((names.get(link.source[0]), link.source[1]), (names.get(link.target[0]), link.target[1]))
-              for link in system.links}
-    if actual != FIG3_LINKS:
-        missing = sorted(f"{a[0]}.{a[1]} -> {b[0]}.{b[1]}" for a, b in FIG3_LINKS - actual)
-        extra = sorted(f"{a[0]}.{a[1]} -> {b[0]}.{b[1]}" for a, b in actual - FIG3_LINKS)
-        raise UserError("--in-process runs the loop of Fig. 3; this system is wired differently"
-                        + (f" (missing {', '.join(missing)})" if missing else "")
-                        + (f" (extra {', '.join(extra)})" if extra else ""))
-    return roles
+__all__ = ["simulate_in_process"]
 
 
 def _start(var):
@@ -73,35 +34,99 @@ def _values(element):
     return values
 
 
-def in_process_setup(system, roles):
-    """The core objects of Fig. 3 with the system's parameters: a :class:`ClosedLoopSetup`."""
-    get = lambda role: _values(system.element(roles[role]))  # noqa: E731
-    plant, state = plant_interface.core_objects(get("plant"))
-    d1, d2 = disturbance_interface.core_profiles(get("disturbance"))
-    return ClosedLoopSetup(
-        plant=plant, initial_state=state, planner=planner_interface.core_parameters(get("planner")),
-        pifc_v=pifc_interface.core_parameters(get("pifc_v")),
-        pifc_theta=pifc_interface.core_parameters(get("pifc_theta")), d1=d1, d2=d2,
-    )
+class _Plan:
+    """One element in the loop: its block, where its inputs come from and where its outputs go."""
+
+    def __init__(self, name, component, values):
+        self.name = name
+        self.component = component
+        self.values = values
+        self.block = None
+        self.sources = ()  # per input: index in the output row, or None (its start value, held)
+        self.first = 0  # index of its first output in the output row
 
 
-def simulate_in_process(system, step_size, start_time, stop_time, algorithm):
-    """Run Fig. 3 in one process; returns a RunResult with the co-simulation's columns."""
-    roles = fig3_roles(system)
-    setup = in_process_setup(system, roles)
-    element_role = {v: k for k, v in roles.items()}
+def _plans(system):
+    plans = []
+    for e in system.elements:
+        component = component_of_model(e.model_name, f"--in-process: element {e.name}")
+        plans.append(_Plan(e.name, component, _values(e)))
+    index, first = {}, 0
+    for plan in plans:
+        plan.first = first
+        for k, output in enumerate(plan.component.outputs):
+            index[(plan.name, output)] = first + k
+        first += len(plan.component.outputs)
+    feeds = {link.target: link.source for link in system.links}
+    for plan in plans:
+        plan.sources = tuple(index.get(feeds[(plan.name, i)]) if (plan.name, i) in feeds else None
+                             for i in plan.component.inputs)
+    return plans, first
+
+
+def _initialize(plans, n_outputs, start_time):
+    """The blocks, made as the FMUs are initialized: outputs the parameters fix reach their inputs first."""
+    row = [0.0] * n_outputs
+    for plan in plans:
+        for k, output in enumerate(plan.component.outputs):
+            row[plan.first + k] = plan.component.block.preview(plan.values).get(output, 0.0)
+    for plan in plans:
+        for name, source in zip(plan.component.inputs, plan.sources):
+            if source is not None:
+                plan.values[name] = row[source]
+        try:
+            plan.block = plan.component.block(plan.values, start_time)
+        except UserError as e:  # the core refuses a parameter value, by name
+            raise UserError(f"{plan.name}: {e}") from None
+    for plan in plans:
+        row[plan.first:plan.first + len(plan.component.outputs)] = plan.block.outputs()
+    return row
+
+
+def _check_steps(plans, step_size):
+    """A sampled block takes only whole multiples of its sampling period: refuse any other step first."""
+    for plan in plans:
+        if plan.block.sampling_period is not None:
+            try:
+                samples_in_step(step_size, plan.block.sampling_period)
+            except StepRefused as e:
+                raise UserError(f"{plan.name}: {e}") from None
+
+
+def simulate_in_process(system, step_size, start_time, stop_time, algorithm, order):
+    """Run ``system`` in one process from its components' blocks; returns a RunResult like the master's.
+
+    ``algorithm`` is 'gauss-seidel' (elements in ``order``, each on the outputs of those before
+    it in the same macro step) or 'jacobi' (every element on the outputs of the previous one).
+    """
+    plans, n_outputs = _plans(system)
+    by_name = {plan.name: plan for plan in plans}
+    ordered = [by_name[name] for name in order]
+    row = _initialize(plans, n_outputs, start_time)
+    _check_steps(plans, step_size)
+    n_steps = int(round((stop_time - start_time) / step_size))
+    rows = [tuple(row)]
+    jacobi = algorithm == "jacobi"
+    steps = [(plan.block.step, plan.sources, tuple(plan.values[i] for i in plan.component.inputs), plan.first,
+              plan.first + len(plan.component.outputs)) for plan in ordered]
     t0 = time.perf_counter()
-    times, signals = simulate_closed_loop(setup, stop_time, step_size, start_time=start_time, algorithm=algorithm)
+    for k in range(n_steps):
+        t = start_time + k * step_size
+        read = tuple(row) if jacobi else row
+        for step, sources, held, first, last in steps:
+            inputs = tuple(held[j] if s is None else read[s] for j, s in enumerate(sources))
+            row[first:last] = step(t, step_size, inputs)
+        rows.append(tuple(row))
     wall = time.perf_counter() - t0
     columns = [f"{e.name}.{o}" for e in system.elements for o in e.outputs]
-    data = np.column_stack([np.asarray(signals[f"{element_role[c.split('.')[0]]}.{c.split('.', 1)[1]}"])
-                            for c in columns])
+    position = {f"{plan.name}.{o}": plan.first + k for plan in plans for k, o in enumerate(plan.component.outputs)}
+    data = np.asarray(rows, dtype=float)[:, [position[c] for c in columns]]
     parameters = {e.name: {k: v for k, v in _values(e).items()
                            if e.variables[k].causality == "parameter"} for e in system.elements}
     return RunResult(
-        times=np.asarray(times), columns=columns, data=data, parameters=parameters,
-        models={e.name: e.model_name for e in system.elements},
+        times=start_time + step_size * np.arange(n_steps + 1), columns=columns, data=data,
+        parameters=parameters, models={e.name: e.model_name for e in system.elements},
         links=[(".".join(link.source), ".".join(link.target)) for link in system.links],
-        algorithm=algorithm, order=[roles[r] for r in ("disturbance", "planner", "pifc_v", "pifc_theta", "plant")],
-        step_size=step_size, wall_time_s=wall, unconnected=list(system.unconnected), warnings=list(system.warnings),
+        algorithm=algorithm, order=list(order), step_size=step_size, wall_time_s=wall,
+        unconnected=list(system.unconnected), warnings=list(system.warnings),
     )

@@ -12,7 +12,7 @@ atomically, when given a path; :func:`draw_figures` returns them all by key of
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..components.planner_fmu.interface import core_parameters
+from ..components.registry import COMPONENTS
 from ..core.potential_field import field
 from ..fileio import atomic_write
 
@@ -113,7 +113,7 @@ def _figure_makers(result):
     planner_name, plant_name = result.element_of_model("wmr_planner"), result.element_of_model("wmr_plant")
     makers = []
     if planner_name:
-        planner = core_parameters(result.parameters[planner_name])
+        planner = COMPONENTS["planner"].block.core(result.parameters[planner_name])
         makers.append(("fig7", lambda: figure7(result, planner_name, planner)))
         if plant_name:
             makers.append(("fig8", lambda: figure8(result, planner_name, plant_name, planner)))

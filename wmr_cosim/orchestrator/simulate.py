@@ -72,7 +72,7 @@ def simulate_ssp(ssp, stop_time=None, step_size=None, algorithm=None, order=None
     progress : callable, optional
         Called as ``progress(steps_done, steps_total)``.
     in_process : bool
-        Run the loop of Fig. 3 from the core math instead of the FMUs.
+        Run the system from its components' core blocks in this process instead of the FMUs.
     on_ready : callable, optional
         Called as ``on_ready(system, settings)`` once everything is checked, before the run.
     limits : wmr_cosim.archive.UnpackLimits, optional
@@ -109,7 +109,7 @@ def simulate_ssp(ssp, stop_time=None, step_size=None, algorithm=None, order=None
             if on_ready:
                 on_ready(system, settings)
             return simulate_in_process(system, settings.step_size, settings.start_time, settings.stop_time,
-                                       settings.algorithm)
+                                       settings.algorithm, settings.order)
         execution = Execution(system, settings.step_size, settings.start_time, settings.stop_time,
                               settings.algorithm, settings.order, bound=bound, stop=stop)
         if on_ready:

@@ -1,8 +1,9 @@
 """The system of Fig. 3 as an SSP: five elements of four FMU types, with the values of the paper case.
 
-Connectors are every input and output of each FMU, as its interface table declares them;
-parameter values come from :mod:`wmr_cosim.core.paper_case` (docs/cosimulation.md), each with
-the unit of its FMU variable, one ``.ssv`` per element at ``resources/<element>.ssv``.
+Connectors are every input and output of each FMU, as its component's declaration gives them;
+every parameter is bound, to the start value the declaration gives it (the values of
+:mod:`wmr_cosim.core.paper_case`, docs/cosimulation.md) unless :data:`ELEMENTS` sets another,
+each with the unit of its FMU variable, one ``.ssv`` per element at ``resources/<element>.ssv``.
 Every ``.ssv`` holds a parameter set of the same name, :data:`PARAMETER_SET`: engines
 that treat set names as alternative configurations (ecos applies only the set named at
 ``init``, libcosim also has named sets) then find every binding under that one name.
@@ -16,15 +17,10 @@ import json
 from pathlib import Path
 
 from ..components.build import FINGERPRINT_MEMBER, BuildResult, fingerprint_in, fmu_path
-from ..components.disturbance_fmu import interface as disturbance_interface
 from ..components.interface import UNITS
-from ..components.pifc_fmu import interface as pifc_interface
-from ..components.planner_fmu import interface as planner_interface
-from ..components.plant_fmu import interface as plant_interface
+from ..components.registry import COMPONENTS
 from ..core import paper_case
 from ..core.errors import UserError
-from ..core.pifc import MODE_FUZZY
-from ..core.planner import INCREMENT_BACKWARD
 from .model import Component, Connection, Connector, MasterSettings, ParameterValue, SystemStructure
 from .ssd import SSD_NAME, ssd_bytes, ssv_bytes, write_ssp
 
@@ -36,20 +32,14 @@ PARAMETER_SET = "paper_case"
 # The fingerprint covers this tag too: change it when the archive's layout changes.
 _LAYOUT = "wmr-cosim paper_case.ssp 2"
 
-_INTERFACES = {
-    "planner": planner_interface,
-    "pifc": pifc_interface,
-    "plant": plant_interface,
-    "disturbance": disturbance_interface,
-}
-
-# Element name -> (FMU type, description), in the order of the SSD.
+# Element name -> (component, description, parameter values other than the component's start values),
+# in the order of the SSD.
 ELEMENTS = {
-    "planner": ("planner", "potential-field reference trajectory (10) and outer loop (3)-(6)"),
-    "pifc_v": ("pifc", "C-1: PI-fuzzy controller with reference filter, velocity loop"),
-    "pifc_theta": ("pifc", "C-2: PI-fuzzy controller with reference filter, angle loop"),
-    "plant": ("plant", "wheeled mobile robot, model (1)"),
-    "disturbance": ("disturbance", "disturbance inputs d1, d2 (20)"),
+    "planner": ("planner", "potential-field reference trajectory (10) and outer loop (3)-(6)", {}),
+    "pifc_v": ("pifc", "C-1: PI-fuzzy controller with reference filter, velocity loop", {"B_e": paper_case.B_E1}),
+    "pifc_theta": ("pifc", "C-2: PI-fuzzy controller with reference filter, angle loop", {"B_e": paper_case.B_E2}),
+    "plant": ("plant", "wheeled mobile robot, model (1)", {}),
+    "disturbance": ("disturbance", "disturbance inputs d1, d2 (20)", {}),
 }
 
 # The signal flow of Fig. 3: (from element, output, to element, input).
@@ -68,62 +58,16 @@ CONNECTIONS = (
 )
 
 
-def _planner_values():
-    values = {
-        "x_start": paper_case.START[0], "y_start": paper_case.START[1],
-        "x_goal": paper_case.GOAL.x, "y_goal": paper_case.GOAL.y, "q_goal": paper_case.GOAL.q,
-        "speed": paper_case.SPEED, "eps_x": paper_case.EPS, "eps_y": paper_case.EPS, "h": paper_case.H,
-        "max_tracking_error": paper_case.MAX_TRACKING_ERROR,
-        "increment": INCREMENT_BACKWARD, "n_obstacles": len(paper_case.OBSTACLES),
-    }
-    for j, obstacle in enumerate(paper_case.OBSTACLES, start=1):
-        values.update({f"obs{j}_x": obstacle.x, f"obs{j}_y": obstacle.y, f"obs{j}_q": obstacle.q})
-    return values
-
-
-def _pifc_values(B_e):
-    return {
-        "beta": paper_case.BETA, "T_sigma": paper_case.T_SIGMA, "k_p": paper_case.K_P, "h": paper_case.H,
-        "B_e": B_e, "m": paper_case.M, "n": paper_case.N, "p": paper_case.P,
-        "mode": MODE_FUZZY, "ref_filter": paper_case.REF_FILTER,
-    }
-
-
-def _plant_values():
-    return {
-        "k_p1": paper_case.K_P, "k_p2": paper_case.K_P,
-        "T_sigma1": paper_case.T_SIGMA, "T_sigma2": paper_case.T_SIGMA,
-        "x0": paper_case.START[0], "y0": paper_case.START[1], "theta0": paper_case.initial_heading(),
-        "v0": 0.0, "a_v0": 0.0, "omega0": 0.0,  # the robot starts at rest (docs/cosimulation.md)
-    }
-
-
-def _disturbance_values():
-    values = {"delta1": paper_case.DELTA1, "delta2": paper_case.DELTA2,
-              "n_steps": len(paper_case.SWITCHING_TIMES)}
-    for j, (t_j, w_j) in enumerate(zip(paper_case.SWITCHING_TIMES, paper_case.STEP_WEIGHTS), start=1):
-        values.update({f"t_{j}": t_j, f"w_{j}": w_j})
-    return values
-
-
-# Element -> its parameter values in the paper case (name -> value).
-_VALUES = {
-    "planner": _planner_values,
-    "pifc_v": lambda: _pifc_values(paper_case.B_E1),
-    "pifc_theta": lambda: _pifc_values(paper_case.B_E2),
-    "plant": _plant_values,
-    "disturbance": _disturbance_values,
-}
-
-
-def _parameter_values(fmu_type, values):
-    """Typed :class:`ParameterValue` entries, type and unit taken from the FMU's interface table."""
-    variables = {v.name: v for v in _INTERFACES[fmu_type].VARIABLES}
-    entries = []
-    for name, value in values.items():
-        variable = variables.get(name)
-        if variable is None or variable.causality != "parameter":
+def _parameter_values(fmu_type, changes):
+    """Typed :class:`ParameterValue` entries of every parameter, type and unit from the declaration."""
+    component = COMPONENTS[fmu_type]
+    variables = {v.name: v for v in component.variables}
+    for name in changes:
+        if name not in variables or variables[name].causality != "parameter":
             raise ValueError(f"{fmu_type}.{name} is not a parameter of the FMU")
+    entries = []
+    for name, value in {**component.parameter_defaults(), **changes}.items():
+        variable = variables[name]
         if variable.type == "Integer":
             entries.append(ParameterValue(name, "Integer", int(value)))
         else:
@@ -143,10 +87,10 @@ def paper_case_structure():
     ``resources/<element>.ssv``.
     """
     components = []
-    for element, (fmu_type, description) in ELEMENTS.items():
-        connectors = [Connector(v.name, v.causality, "Real", v.unit) for v in _INTERFACES[fmu_type].VARIABLES
+    for element, (fmu_type, description, changes) in ELEMENTS.items():
+        connectors = [Connector(v.name, v.causality, "Real", v.unit) for v in COMPONENTS[fmu_type].variables
                       if v.causality in ("input", "output")]
-        entries = _parameter_values(fmu_type, _VALUES[element]())
+        entries = _parameter_values(fmu_type, changes)
         components.append(Component(element, _source(fmu_type), connectors=connectors,
                                     parameter_sets=[(PARAMETER_SET, entries, f"resources/{element}.ssv")],
                                     description=description))
@@ -200,7 +144,7 @@ def write_paper_case(out_dir, force=False):
     """
     out_dir = Path(out_dir)
     fmus = {}
-    for fmu_type in _INTERFACES:
+    for fmu_type in sorted({fmu_type for fmu_type, _, _ in ELEMENTS.values()}):
         fmu = fmu_path(out_dir, fmu_type)
         if not fmu.is_file():
             raise UserError(f"{fmu}: no such FMU; build the FMUs first (wmr-cosim build)")

@@ -1,18 +1,17 @@
-"""Interface of the planner FMU: reference trajectory (10) and outer loop (3)-(6)."""
+"""The planner component: reference trajectory (10) and outer loop (3)-(6)."""
 
 from ...core import paper_case
 from ...core.errors import require_integer_range
-from ...core.planner import INCREMENT_BACKWARD, PlannerParameters
+from ...core.planner import INCREMENT_BACKWARD, OuterLoop, PlannerParameters
 from ...core.potential_field import Source
-from ..interface import integer_parameter, parameter, real_input, real_output
+from ..interface import Block, Component, integer_parameter, parameter, real_input, real_output
 
-__all__ = ["MODEL_NAME", "DESCRIPTION", "STOP_TIME", "MAX_OBSTACLES", "VARIABLES", "core_parameters"]
+__all__ = ["COMPONENT", "PlannerBlock", "MAX_OBSTACLES"]
 
-MODEL_NAME = "wmr_planner"
 # Stop time of the FMU's DefaultExperiment, for a host that runs it alone: the robot standing at the start while the reference sets off along the field and the outer loop (3)-(6) asks it to follow (past about 250 s the tracking error exceeds max_tracking_error).
-STOP_TIME = 200.0
+_STOP_TIME = 200.0
 MAX_OBSTACLES = 8
-DESCRIPTION = (
+_DESCRIPTION = (
     "Planner of Fig. 3: the reference trajectory follows the unit direction of an artificial "
     "potential field (8)-(10) at the reference speed; the outer loop CB-xp, CB-yp (3), (4) and the "
     "blocks (5), (6) give the references v_r and theta_r of the inner loops. Samples its inputs at "
@@ -34,7 +33,7 @@ def _obstacle_slots():
     return tuple(slots)
 
 
-VARIABLES = (
+_VARIABLES = (
     real_input("x", paper_case.START[0], "m", "robot position x, from the plant"),
     real_input("y", paper_case.START[1], "m", "robot position y, from the plant"),
     real_input("theta", paper_case.initial_heading(), "rad", "robot heading, from the plant (unwraps theta_r)"),
@@ -61,15 +60,47 @@ VARIABLES = (
 ) + _obstacle_slots()
 
 
-def core_parameters(values):
-    """:class:`PlannerParameters` from a dict of parameter values (validates them)."""
-    n = require_integer_range("n_obstacles", values["n_obstacles"], 0, MAX_OBSTACLES)
-    obstacles = tuple(
-        Source(values[f"obs{j}_x"], values[f"obs{j}_y"], values[f"obs{j}_q"]) for j in range(1, n + 1)
-    )
-    return PlannerParameters(
-        x_start=values["x_start"], y_start=values["y_start"], x_goal=values["x_goal"], y_goal=values["y_goal"],
-        q_goal=values["q_goal"], speed=values["speed"], eps_x=values["eps_x"], eps_y=values["eps_y"],
-        h=values["h"], max_tracking_error=values["max_tracking_error"], obstacles=obstacles,
-        increment=int(values["increment"]),
-    )
+
+class PlannerBlock(Block):
+    """:class:`~wmr_cosim.core.planner.OuterLoop`: samples x, y, theta, outputs x_r, y_r, v_r, theta_r, e_x, e_y."""
+
+    @staticmethod
+    def core(values):
+        """:class:`PlannerParameters` from parameter values (validates them)."""
+        n = require_integer_range("n_obstacles", values["n_obstacles"], 0, MAX_OBSTACLES)
+        obstacles = tuple(
+            Source(values[f"obs{j}_x"], values[f"obs{j}_y"], values[f"obs{j}_q"]) for j in range(1, n + 1)
+        )
+        return PlannerParameters(
+            x_start=values["x_start"], y_start=values["y_start"], x_goal=values["x_goal"], y_goal=values["y_goal"],
+            q_goal=values["q_goal"], speed=values["speed"], eps_x=values["eps_x"], eps_y=values["eps_y"],
+            h=values["h"], max_tracking_error=values["max_tracking_error"], obstacles=obstacles,
+            increment=int(values["increment"]),
+        )
+
+    @staticmethod
+    def preview(values):
+        return {"x_r": float(values["x_start"]), "y_r": float(values["y_start"])}
+
+    def __init__(self, values, start_time):
+        params = self.core(values)
+        self.loop = loop = OuterLoop(params)
+        loop.precompute()  # off-line, as in the paper; the stepping loop only reads it
+        loop.initialize(values["x"], values["y"], values["theta"])
+        self.sampling_period = params.h
+
+    def outputs(self):
+        loop = self.loop
+        return loop.x_r, loop.y_r, loop.v_r, loop.theta_r, loop.e_x, loop.e_y
+
+    def sample(self, t, inputs):
+        return self.loop.step(t, *inputs)
+
+    def get_state(self):
+        return self.loop.get_state()
+
+    def set_state(self, state):
+        self.loop.set_state(state)
+
+
+COMPONENT = Component("planner", _DESCRIPTION, _VARIABLES, PlannerBlock, _STOP_TIME, sampled=True)

@@ -1,15 +1,14 @@
-"""Interface of the PI-FC FMU: one PI-fuzzy controller with its reference filter (Fig. 4)."""
+"""The PI-FC component: one PI-fuzzy controller with its reference filter (Fig. 4)."""
 
 from ...core import paper_case
-from ...core.pifc import PIFCParameters
-from ..interface import calculated_parameter, integer_parameter, parameter, real_input, real_output
+from ...core.pifc import PIFCParameters, PIFuzzyController
+from ..interface import Block, Component, calculated_parameter, integer_parameter, parameter, real_input, real_output
 
-__all__ = ["MODEL_NAME", "DESCRIPTION", "STOP_TIME", "VARIABLES", "core_parameters", "calculated"]
+__all__ = ["COMPONENT", "PIFCBlock"]
 
-MODEL_NAME = "wmr_pifc"
 # Stop time of the FMU's DefaultExperiment, for a host that runs it alone: a minute of the response to a unit reference with y = 0 (no plant): filter and integral action.
-STOP_TIME = 60.0
-DESCRIPTION = (
+_STOP_TIME = 60.0
+_DESCRIPTION = (
     "PI-fuzzy controller with integration of the control signal and reference filter (Fig. 4), "
     "tuned by the Extended Symmetrical Optimum method (12), (18), (19). Samples its inputs at the "
     "start of each communication step; the output u read after doStep(t_k, h) is u_k, held over "
@@ -20,7 +19,7 @@ DESCRIPTION = (
 )
 
 # What is in the loop's units declares no unit (None): one FMU type serves C-1 (m/s) and C-2 (rad).
-VARIABLES = (
+_VARIABLES = (
     real_input("r", 1.0, None, "reference input r, unfiltered (v_r for C-1, theta_r for C-2)"),
     real_input("y", 0.0, None, "controlled output y (v for C-1, theta for C-2)"),
     real_output("u", None, "control signal u_k = u_{k-1} + du_k", "discrete"),
@@ -44,15 +43,43 @@ VARIABLES = (
 )
 
 
-def core_parameters(values):
-    """:class:`PIFCParameters` from a dict of parameter values (validates them)."""
-    return PIFCParameters(
-        beta=values["beta"], T_sigma=values["T_sigma"], k_p=values["k_p"], h=values["h"], B_e=values["B_e"],
-        m=values["m"], n=values["n"], p=values["p"], mode=int(values["mode"]), ref_filter=int(values["ref_filter"]),
-    )
+
+class PIFCBlock(Block):
+    """:class:`~wmr_cosim.core.pifc.PIFuzzyController`: samples r, y at the start of each step, outputs u, r_f, e."""
+
+    @staticmethod
+    def core(values):
+        """:class:`PIFCParameters` from parameter values (validates them)."""
+        return PIFCParameters(
+            beta=values["beta"], T_sigma=values["T_sigma"], k_p=values["k_p"], h=values["h"], B_e=values["B_e"],
+            m=values["m"], n=values["n"], p=values["p"], mode=int(values["mode"]),
+            ref_filter=int(values["ref_filter"]),
+        )
+
+    @staticmethod
+    def calculated(values):
+        t = PIFCBlock.core(values).tuning  # (18), (19)
+        return {"K_P": t.K_P, "K_I": t.K_I, "lambda": t.lam, "B_de": t.B_de, "B_du": t.B_du}
+
+    def __init__(self, values, start_time):
+        params = self.core(values)
+        self.controller = PIFuzzyController(params)  # at rest: u_{-1} = 0, e_{-1} = 0
+        self.sampling_period = params.h
+
+    def outputs(self):
+        c = self.controller
+        return c.u, c.r_f, c.e
+
+    def sample(self, t, inputs):
+        c = self.controller
+        u = c.step(*inputs)
+        return u, c.r_f, c.e
+
+    def get_state(self):
+        return self.controller.get_state()
+
+    def set_state(self, state):
+        self.controller.set_state(state)
 
 
-def calculated(params):
-    """The calculated parameters of :data:`VARIABLES` for ``params``."""
-    t = params.tuning
-    return {"K_P": t.K_P, "K_I": t.K_I, "lambda": t.lam, "B_de": t.B_de, "B_du": t.B_du}
+COMPONENT = Component("pifc", _DESCRIPTION, _VARIABLES, PIFCBlock, _STOP_TIME, sampled=True)

@@ -1,17 +1,16 @@
-"""Interface of the disturbance FMU: two piecewise-constant signals, eq. (20) by default."""
+"""The disturbance component: two piecewise-constant signals, eq. (20) by default."""
 
 from ...core import paper_case
 from ...core.disturbance import DisturbanceProfile
 from ...core.errors import require_integer_range
-from ..interface import integer_parameter, parameter, real_output
+from ..interface import Block, Component, integer_parameter, parameter, real_output
 
-__all__ = ["MODEL_NAME", "DESCRIPTION", "STOP_TIME", "MAX_STEPS", "VARIABLES", "core_profiles"]
+__all__ = ["COMPONENT", "DisturbanceBlock", "MAX_STEPS"]
 
-MODEL_NAME = "wmr_disturbance"
 # Stop time of the FMU's DefaultExperiment, for a host that runs it alone: the paper case's 1200 s, with all six switching times of (20).
-STOP_TIME = 1200.0
+_STOP_TIME = 1200.0
 MAX_STEPS = 8
-DESCRIPTION = (
+_DESCRIPTION = (
     "Disturbance source: d_i(t) = delta_i * sum_j w_j sigma(t - t_j), i = 1, 2, with shared switching "
     "times t_j and step weights w_j; the defaults are eq. (20) of the paper. A piecewise-constant "
     "(discrete) source: the value read after doStep(t, h) is d(t), held over [t, t + h)."
@@ -31,7 +30,7 @@ def _step_slots():
     return tuple(slots)
 
 
-VARIABLES = (
+_VARIABLES = (
     real_output("d1", "1", "disturbance input d1 of the plant", "discrete"),
     real_output("d2", "1", "disturbance input d2 of the plant", "discrete"),
     parameter("delta1", paper_case.DELTA1, "1", "amplitude delta_1 of d1"),
@@ -40,10 +39,29 @@ VARIABLES = (
 ) + _step_slots()
 
 
-def core_profiles(values):
-    """``(DisturbanceProfile for d1, DisturbanceProfile for d2)`` from parameter values."""
-    n = require_integer_range("n_steps", values["n_steps"], 0, MAX_STEPS)
-    times = tuple(values[f"t_{j}"] for j in range(1, n + 1))
-    weights = tuple(values[f"w_{j}"] for j in range(1, n + 1))
-    return (DisturbanceProfile(values["delta1"], times, weights),
-            DisturbanceProfile(values["delta2"], times, weights))
+
+class DisturbanceBlock(Block):
+    """Two :class:`~wmr_cosim.core.disturbance.DisturbanceProfile`: after a step from t, d1(t) and d2(t)."""
+
+    @staticmethod
+    def core(values):
+        """``(DisturbanceProfile for d1, DisturbanceProfile for d2)`` from parameter values."""
+        n = require_integer_range("n_steps", values["n_steps"], 0, MAX_STEPS)
+        times = tuple(values[f"t_{j}"] for j in range(1, n + 1))
+        weights = tuple(values[f"w_{j}"] for j in range(1, n + 1))
+        return (DisturbanceProfile(values["delta1"], times, weights),
+                DisturbanceProfile(values["delta2"], times, weights))
+
+    def __init__(self, values, start_time):
+        self.d1, self.d2 = self.core(values)
+        self.held = (self.d1(start_time), self.d2(start_time))
+
+    def outputs(self):
+        return self.held
+
+    def advance(self, t, h, inputs):
+        self.held = (self.d1(t), self.d2(t))
+        return self.held
+
+
+COMPONENT = Component("disturbance", _DESCRIPTION, _VARIABLES, DisturbanceBlock, _STOP_TIME, sampled=False)
