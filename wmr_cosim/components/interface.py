@@ -142,7 +142,7 @@ class Block:
 
     @staticmethod
     def preview(values):
-        """The outputs the parameters fix before initialization (e.g. the initial state): name -> value."""
+        """The outputs the parameter values fix before initialization (e.g. the initial state): name -> value."""
         return {}
 
     @staticmethod

@@ -68,8 +68,10 @@ def _initialize(plans, n_outputs, start_time):
     """The blocks, made as the FMUs are initialized: outputs the parameters fix reach their inputs first."""
     row = [0.0] * n_outputs
     for plan in plans:
+        parameters = {n: plan.values[n] for n in plan.component.names("parameter")}
+        shown = plan.component.block.preview(parameters)
         for k, output in enumerate(plan.component.outputs):
-            row[plan.first + k] = plan.component.block.preview(plan.values).get(output, 0.0)
+            row[plan.first + k] = shown.get(output, 0.0)
     for plan in plans:
         for name, source in zip(plan.component.inputs, plan.sources):
             if source is not None:

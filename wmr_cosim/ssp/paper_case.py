@@ -1,36 +1,19 @@
 """The system of Fig. 3 as an SSP: five elements of four FMU types, with the values of the paper case.
 
-Connectors are every input and output of each FMU, as its component's declaration gives them;
-every parameter is bound, to the start value the declaration gives it (the values of
-:mod:`wmr_cosim.core.paper_case`, docs/cosimulation.md) unless :data:`ELEMENTS` sets another,
-each with the unit of its FMU variable, one ``.ssv`` per element at ``resources/<element>.ssv``.
-Every ``.ssv`` holds a parameter set of the same name, :data:`PARAMETER_SET`: engines
-that treat set names as alternative configurations (ecos applies only the set named at
-``init``, libcosim also has named sets) then find every binding under that one name.
-The default experiment is the paper's, t in [0, 1200] s, stepped at the sampling
-period h = 0.1 s with Gauss-Seidel (the orchestrator derives the order from the
-connections: planner, controllers, plant).
+Every parameter is bound to the start value its component's declaration gives it (the
+values of :mod:`wmr_cosim.core.paper_case`, docs/cosimulation.md) unless :data:`ELEMENTS`
+sets another; :mod:`.systems` says how a system is written.  The default experiment is the
+paper's, t in [0, 1200] s, stepped at the sampling period h = 0.1 s with Gauss-Seidel (the
+orchestrator derives the order from the connections: planner, controllers, plant).
 """
 
-import hashlib
-import json
-from pathlib import Path
-
-from ..components.build import FINGERPRINT_MEMBER, BuildResult, fingerprint_in, fmu_path
-from ..components.interface import UNITS
-from ..components.registry import COMPONENTS
 from ..core import paper_case
-from ..core.errors import UserError
-from .model import Component, Connection, Connector, MasterSettings, ParameterValue, SystemStructure
-from .ssd import SSD_NAME, ssd_bytes, ssv_bytes, write_ssp
+from .systems import PARAMETER_SET, SystemDeclaration, system_structure, write_system
 
-__all__ = ["SSP_NAME", "PARAMETER_SET", "ELEMENTS", "CONNECTIONS", "paper_case_structure", "write_paper_case"]
+__all__ = ["SSP_NAME", "PARAMETER_SET", "ELEMENTS", "CONNECTIONS", "PAPER_CASE", "paper_case_structure",
+           "write_paper_case"]
 
 SSP_NAME = "paper_case.ssp"
-# The name of every element's parameter set: one configuration, the paper case.
-PARAMETER_SET = "paper_case"
-# The fingerprint covers this tag too: change it when the archive's layout changes.
-_LAYOUT = "wmr-cosim paper_case.ssp 2"
 
 # Element name -> (component, description, parameter values other than the component's start values),
 # in the order of the SSD.
@@ -58,102 +41,24 @@ CONNECTIONS = (
 )
 
 
-def _parameter_values(fmu_type, changes):
-    """Typed :class:`ParameterValue` entries of every parameter, type and unit from the declaration."""
-    component = COMPONENTS[fmu_type]
-    variables = {v.name: v for v in component.variables}
-    for name in changes:
-        if name not in variables or variables[name].causality != "parameter":
-            raise ValueError(f"{fmu_type}.{name} is not a parameter of the FMU")
-    entries = []
-    for name, value in {**component.parameter_defaults(), **changes}.items():
-        variable = variables[name]
-        if variable.type == "Integer":
-            entries.append(ParameterValue(name, "Integer", int(value)))
-        else:
-            entries.append(ParameterValue(name, "Real", float(value), variable.unit))
-    return entries
-
-
-def _source(fmu_type):
-    return f"resources/{fmu_path('.', fmu_type).name}"
+PAPER_CASE = SystemDeclaration(
+    ssp_name=SSP_NAME,
+    name="paper_case",
+    system_name="wmr_tracking",
+    description="PI-fuzzy tracking control of a wheeled mobile robot (Fig. 3 of the paper)",
+    elements=ELEMENTS,
+    connections=CONNECTIONS,
+    stop_time=paper_case.STOP_TIME,
+    step_size=paper_case.H,
+)
 
 
 def paper_case_structure():
-    """The :class:`SystemStructure` of Fig. 3 with the values of the paper case (docs/cosimulation.md).
-
-    Elements in the order of :data:`ELEMENTS`, connections in the order of :data:`CONNECTIONS`;
-    each element binds one parameter set named :data:`PARAMETER_SET`, by reference to
-    ``resources/<element>.ssv``.
-    """
-    components = []
-    for element, (fmu_type, description, changes) in ELEMENTS.items():
-        connectors = [Connector(v.name, v.causality, "Real", v.unit) for v in COMPONENTS[fmu_type].variables
-                      if v.causality in ("input", "output")]
-        entries = _parameter_values(fmu_type, changes)
-        components.append(Component(element, _source(fmu_type), connectors=connectors,
-                                    parameter_sets=[(PARAMETER_SET, entries, f"resources/{element}.ssv")],
-                                    description=description))
-    used = {c.unit for component in components for c in component.connectors}
-    used |= {e.unit for component in components for _, entries, _ in component.parameter_sets for e in entries
-             if e.unit is not None}
-    return SystemStructure(
-        name="paper_case",
-        system_name="wmr_tracking",
-        description="PI-fuzzy tracking control of a wheeled mobile robot (Fig. 3 of the paper)",
-        components=components,
-        connections=[Connection(*c) for c in CONNECTIONS],
-        start_time=0.0,
-        stop_time=paper_case.STOP_TIME,
-        master=MasterSettings(step_size=paper_case.H, algorithm="gauss-seidel"),
-        units={name: dict(UNITS[name]) for name in UNITS if name in used},
-    )
-
-
-def _fingerprint(structure, fmus):
-    """SHA-256 over the SSD, the SSVs and the FMUs' bytes (member names included)."""
-    digest = hashlib.sha256(_LAYOUT.encode() + b"\0")
-    parts = [(SSD_NAME, ssd_bytes(structure))]
-    parts += [(source, ssv_bytes(name, entries, structure.units))
-              for component in structure.components for name, entries, source in component.parameter_sets]
-    parts += [(member, Path(path).read_bytes()) for member, path in sorted(fmus.items())]
-    for member, data in parts:
-        digest.update(member.encode() + b"\0" + data + b"\0")
-    return digest.hexdigest()
+    """The :class:`SystemStructure` of Fig. 3 with the values of the paper case (docs/cosimulation.md)."""
+    return system_structure(PAPER_CASE)
 
 
 def write_paper_case(out_dir, force=False):
-    """Write ``out_dir/paper_case.ssp`` holding the four FMUs built in ``out_dir``, unless up to date.
-
-    Parameters
-    ----------
-    out_dir : str or os.PathLike
-        Where :func:`wmr_cosim.components.build.build_all` wrote the FMUs.
-    force : bool, optional
-        Write the archive even when the one on disk has identical content.
-
-    Returns
-    -------
-    BuildResult
-        ``built`` is False when the existing archive was made from the same SSD, SSVs and FMUs.
-
-    Raises
-    ------
-    UserError
-        If one of the FMUs is not in ``out_dir``.
-    """
-    out_dir = Path(out_dir)
-    fmus = {}
-    for fmu_type in sorted({fmu_type for fmu_type, _, _ in ELEMENTS.values()}):
-        fmu = fmu_path(out_dir, fmu_type)
-        if not fmu.is_file():
-            raise UserError(f"{fmu}: no such FMU; build the FMUs first (wmr-cosim build)")
-        fmus[_source(fmu_type)] = fmu
-    structure = paper_case_structure()
-    target = out_dir / SSP_NAME
-    fingerprint = _fingerprint(structure, fmus)
-    if not force and target.is_file() and fingerprint_in(target) == fingerprint:
-        return BuildResult(target, built=False)
-    stamp = (json.dumps({"fingerprint": fingerprint}) + "\n").encode()
-    write_ssp(structure, target, {**fmus, FINGERPRINT_MEMBER: stamp})
-    return BuildResult(target, built=True)
+    """Write ``out_dir/paper_case.ssp`` holding the FMUs built in ``out_dir``, unless up to date
+    (:func:`wmr_cosim.ssp.systems.write_system`)."""
+    return write_system(PAPER_CASE, out_dir, force)
