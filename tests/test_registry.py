@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import wmr_cosim
+from wmr_cosim.components.build import fmu_path
 from wmr_cosim.components.registry import COMPONENTS, NAMES, component_of_model
 from wmr_cosim.core.errors import UserError
 from wmr_cosim.core.pifc import PIFuzzyController
@@ -38,8 +39,11 @@ VELOCITY_LOOP = SystemDeclaration(
 
 
 @pytest.fixture(scope="module")
-def velocity_ssp(fmu_dir):
-    return write_system(VELOCITY_LOOP, fmu_dir).path
+def velocity_ssp(fmu_dir, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("velocity_loop")  # not the build's folder: its contents are checked
+    for name in ("pifc", "plant"):
+        shutil.copy(fmu_path(fmu_dir, name), folder)
+    return write_system(VELOCITY_LOOP, folder).path
 
 
 def test_the_registry_lists_each_component_once_by_its_folder():
