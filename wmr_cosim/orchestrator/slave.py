@@ -13,8 +13,8 @@ end of the process.
 FMU shared libraries are loaded once per process and never unloaded.  Unloading a
 pythonfmu library (``dlclose``, which fmpy's ``freeInstance`` does) corrupts the heap
 of the process, which then aborts at exit ("corrupted double-linked list", in glibc's
-thread cleanup).  So each FMU is unpacked once per process, by content, into a folder
-removed at exit, and an instance is freed with ``fmi2FreeInstance`` alone; loading the
+thread cleanup).  So each FMU is unpacked once, by content, into the user's cache (kept for
+later processes), and an instance is freed with ``fmi2FreeInstance`` alone; loading the
 same FMU again reuses the library.
 """
 
@@ -37,6 +37,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 from ..archive import safe_unpack
+from ..cache import cache_dir, prune
 from ..core.errors import UserError
 
 __all__ = ["FmuSlave", "FmiLog", "extracted_fmu", "STATUS_NAMES", "FMI_OK", "FMI_WARNING", "FMI_DISCARD", "FMI_FATAL"]
@@ -139,28 +140,51 @@ def _fmu_member(name):
             or name.startswith(f"binaries/{fmpy.platform}/"))
 
 
+def _unpack_root():
+    """Where FMUs are unpacked: the user's cache (shared by all processes), else a folder of this process."""
+    if not _ROOT:
+        root = cache_dir("fmus")
+        try:
+            root.mkdir(parents=True, exist_ok=True)
+            probe = tempfile.mkdtemp(dir=root, prefix=".probe-")
+            os.rmdir(probe)
+            prune(root)
+        except OSError:  # not writable: unpack for this process alone
+            root = Path(tempfile.mkdtemp(prefix="wmr_cosim_fmus_"))
+            atexit.register(shutil.rmtree, root, True)
+        _ROOT.append(root)
+    return _ROOT[0]
+
+
 def extracted_fmu(fmu_path, limits=None, label=None):
-    """The folder holding the FMU at ``fmu_path`` unpacked: once per process and content.
+    """The folder holding the FMU at ``fmu_path`` unpacked: once per user and content.
 
     Unpacked by :func:`wmr_cosim.archive.safe_unpack` within ``limits`` (messages name the
-    FMU as ``label``, default its path); a failed unpacking leaves nothing behind.
+    FMU as ``label``, default its path) into the user's cache (:mod:`wmr_cosim.cache`),
+    under the digest of the FMU's bytes: later processes reuse the folder, and the Python
+    bytecode the FMU's interpreter writes there.  A failed unpacking leaves nothing behind.
     """
     with open(fmu_path, "rb") as f:
         digest = hashlib.file_digest(f, "sha256").hexdigest()
     with _EXTRACT_LOCK:
         folder = _EXTRACTED.get(digest)
         if folder is None:
-            if not _ROOT:
-                _ROOT.append(tempfile.mkdtemp(prefix="wmr_cosim_fmus_"))
-                atexit.register(shutil.rmtree, _ROOT[0], True)
-            folder = str(Path(_ROOT[0]) / digest[:20])
-            partial = tempfile.mkdtemp(dir=_ROOT[0], prefix=".part-")
-            try:
-                safe_unpack(fmu_path, partial, _fmu_member, label or str(fmu_path), limits, "FMU")
-                os.replace(partial, folder)
-            finally:
-                shutil.rmtree(partial, ignore_errors=True)
-            _EXTRACTED[digest] = folder
+            root = _unpack_root()
+            target = root / digest[:32]
+            if not target.is_dir():
+                partial = tempfile.mkdtemp(dir=root, prefix=".part-")
+                try:
+                    safe_unpack(fmu_path, partial, _fmu_member, label or str(fmu_path), limits, "FMU")
+                    try:
+                        os.replace(partial, target)
+                    except OSError:
+                        if not target.is_dir():  # another process renamed its copy first: use that one
+                            raise
+                finally:
+                    shutil.rmtree(partial, ignore_errors=True)
+            else:
+                os.utime(target)  # in use: kept by prune
+            folder = _EXTRACTED[digest] = str(target)
     return folder
 
 
