@@ -80,12 +80,10 @@ def test_the_run_records_as_the_cosimulation_does(online_run):
     assert all(len(column) == n for column in run.signals.values())
     assert set(SIGNALS) < set(run.signals)
     s = run.signals
-    # the people's row k + 1 is what the space gave at t_k; row 0 at t_0
-    for k in (0, 1500, 2400, 6000):
-        t = 0.1 * k
-        row = 0 if k == 0 else k + 1
+    # the people are a continuous source: row k holds them at t_k, as the plant
+    for k in (0, 1433, 1500, 2400, 6000):
         for i, person in enumerate(PEOPLE, start=1):
-            assert (s[f"pedestrians.p{i}_x"][row], s[f"pedestrians.p{i}_y"][row]) == person.position(t)
+            assert (s[f"pedestrians.p{i}_x"][k], s[f"pedestrians.p{i}_y"][k]) == person.position(run.times[k])
     assert set(s["is_positioning.source"]) == {SOURCE_CAMERA}
     errors = estimate_errors(run)
     assert 0.0 < max(errors) < 0.08  # noise 1 cm, one frame of 0.2 s late at about 2 cm/s

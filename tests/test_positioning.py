@@ -149,6 +149,10 @@ def test_odometry_follows_the_analytic_arc_with_its_drift(omega):
     assert out[lost_to][3:] == (1, SOURCE_CAMERA)
 
 
+def test_an_empty_loss_interval_loses_nothing():
+    assert PositioningParameters(loss_intervals=((0.0, 0.0), (2.0, 3.0), (4.0, 4.0))).loss_intervals == ((2.0, 3.0),)
+
+
 def test_the_estimate_rejoins_the_camera_at_the_next_frame():
     params = PositioningParameters(camera_period=4 * H, loss_intervals=((1.0, 1.5),))  # back at step 15
     poses = line(30)
@@ -197,7 +201,7 @@ def test_the_random_link_is_seeded_and_down_for_its_share_of_the_time():
     (dict(latency=1.5), r"latency = 1.5 is not allowed: it must be an integer"),
     (dict(sigma_position=-0.1), r"sigma_position = -0.1 is not allowed: it must be >= 0"),
     (dict(quantization_heading=math.nan), r"quantization_heading = nan is not allowed: it must be a finite number"),
-    (dict(loss_intervals=((5.0, 5.0),)), r"loss1_end = 5 s is not allowed: it must be > loss1_start = 5 s"),
+    (dict(loss_intervals=((0.0, 0.0), (5.0, 4.0))), r"loss2_end = 4 s is not allowed: it must be >= loss2_start = 5 s"),
     (dict(loss_intervals=(3.0,)), r"loss interval 1 = 3.0 is not allowed: it must be \(t_start, t_end\)"),
     (dict(loss_mean_up_time=2.0), r"loss_mean_down_time = 0 s is not allowed with random losses"),
     (dict(odometry_scale_error=-1.0), r"odometry_scale_error = -1 is not allowed: it must be > -1"),

@@ -12,11 +12,12 @@ The scenario (docs/intelligent_space.md): the paper case of section IV unchanged
   paper's off-line planner, fed the measured pose as well.
 
 :func:`simulate_intelligent_space` runs it in one process, as :mod:`.closed_loop` runs Fig. 3:
-each macro step k at t_k, Gauss-Seidel, pedestrians (t_k) -> positioning (plant pose at t_k) ->
-planner -> C-1, C-2 -> plant over [t_k, t_k+1].  Rows follow the co-simulation's recording
-convention (row 0 after initialization, row k+1 after step k: for the sampled blocks, people
-included, the value held over [t_k, t_k+1]).  The clearance is computed from the true positions
-at the recorded times (the people's from their closed form at those times).
+each macro step k at t_k, Gauss-Seidel, positioning (plant pose at t_k) -> planner (people at
+t_k) -> C-1, C-2 -> plant and pedestrians over [t_k, t_k+1].  Rows follow the co-simulation's recording
+convention (row 0 after initialization, row k+1 after step k: for the sampled blocks the value
+held over [t_k, t_k+1]).  The people are a continuous source, like the plant: row k holds their
+positions at t_k, which the planner reads in step k.  The clearance is computed from the recorded
+true positions of the robot and the people, so ``results.csv`` gives the same.
 
 :func:`sensing_degradation` measures the rms tracking error (reference to true position) against
 camera latency, noise and a link loss with and without the odometry fallback.
@@ -169,7 +170,6 @@ def simulate_intelligent_space(setup, stop_time=STOP_TIME, step=None, start_time
     camera.initialize(s.x, s.y, s.theta, s.v, s.omega)
     planner.initialize(camera.x, camera.y, camera.theta)
     d = (cl.d1(start_time), cl.d2(start_time))
-    people = walkers.states(start_time)
 
     times = []
     rows = []
@@ -180,7 +180,7 @@ def simulate_intelligent_space(setup, stop_time=STOP_TIME, step=None, start_time
                c1.u, c1.r_f, c1.e, c2.u, c2.r_f, c2.e,
                s.x, s.y, s.theta, s.v, s.a_v, s.omega, d[0], d[1],
                camera.x, camera.y, camera.theta, camera.valid, camera.source]
-        for person in people:
+        for person in walkers.states(t):  # a continuous source: its outputs at the communication point
             row.extend(person)
         times.append(t)
         rows.append(row)
@@ -212,9 +212,8 @@ def simulate_intelligent_space(setup, stop_time=STOP_TIME, step=None, start_time
     names = signal_names(len(walkers))
     signals = {name: list(col) for name, col in zip(names, zip(*rows))}
     targets = obstacle_targets(cl.planner.obstacles)
-    for person in walkers.people:
-        track = [person.position(t) for t in times]  # true positions at the recorded times
-        targets.append(Target(person.name, [p[0] for p in track], [p[1] for p in track]))
+    for i, person in enumerate(walkers.people, start=1):
+        targets.append(Target(person.name, signals[f"pedestrians.p{i}_x"], signals[f"pedestrians.p{i}_y"]))
     rx, ry = signals["plant.x"], signals["plant.y"]
     distances, whats = clearance_series(times, rx, ry, targets)
     return IntelligentSpaceRun(times, signals, min_clearance(times, rx, ry, targets), distances, whats,

@@ -132,7 +132,7 @@ class PositioningParameters:
     seed : int
         Seed of the noise and of the random link losses (0 .. 2**64 - 1).
     loss_intervals : tuple of (t_start, t_end)
-        Times (s) the link is lost, each [t_start, t_end).
+        Times (s) the link is lost, each [t_start, t_end); an empty one (t_end = t_start) is dropped.
     loss_mean_up_time, loss_mean_down_time : float
         Mean up and down times (s) of the random link; ``loss_mean_up_time = 0``: no random losses.
     odometry_fallback : int
@@ -190,11 +190,12 @@ class PositioningParameters:
                 raise ParameterError(f"loss interval {j} = {interval!r} is not allowed: it must be (t_start, t_end)")
             start = require_finite(f"loss{j}_start", start)
             end = require_finite(f"loss{j}_end", end)
-            if not end > start:
+            if end < start:
                 raise ParameterError(
-                    f"loss{j}_end = {end:g} s is not allowed: it must be > loss{j}_start = {start:g} s"
+                    f"loss{j}_end = {end:g} s is not allowed: it must be >= loss{j}_start = {start:g} s"
                 )
-            intervals.append((start, end))
+            if end > start:  # [t, t) is empty: an FMU's unused interval (0, 0)
+                intervals.append((start, end))
         put("loss_intervals", tuple(intervals))
         put("odometry_fallback", require_integer_range("odometry_fallback", self.odometry_fallback, 0, 1))
         scale = require_finite("odometry_scale_error", self.odometry_scale_error)
