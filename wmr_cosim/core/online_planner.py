@@ -149,11 +149,15 @@ class OnlineReference(ReferenceTrajectory):
                 return dx / r, dy / r  # inside a person's circle: straight out
         rx, ry = field(self.sources, x, y)
         for cx, cy, wx, wy, a2 in self.doublets:
-            # conj(-a^2 W / (z - c)^2): the circle theorem's image of the uniform field W
-            dz = complex(x - cx, y - cy)
-            v = (-a2 * complex(wx, wy) / (dz * dz)).conjugate()
-            rx += v.real
-            ry += v.imag
+            # conj(-a^2 W / (z - c)^2), the circle theorem's image of the uniform field W, in reals:
+            # (z - c)^2 = A + iB, W / (A + iB) = W (A - iB) / (A^2 + B^2)
+            dx = x - cx
+            dy = y - cy
+            A = dx * dx - dy * dy
+            B = 2.0 * dx * dy
+            k = a2 / (A * A + B * B)
+            rx -= k * (wx * A + wy * B)
+            ry += k * (wy * A - wx * B)
         norm = math.hypot(rx, ry)
         if norm == 0.0 or not math.isfinite(norm):
             return 0.0, 0.0
