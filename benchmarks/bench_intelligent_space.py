@@ -4,9 +4,10 @@
 
 Runs, in one process from the core math (no FMUs):
 
-* the scenario of ``wmr_cosim.core.intelligent_space`` on-line and off-line, and on-line with
-  other person models (circle radius, the paper's source strength): final distance to the goal,
-  min clearance (to what, when);
+* the scenario of ``wmr_cosim.core.intelligent_space`` on-line and off-line, on-line with other
+  person models (circle radius, the paper's source strength), and with a random link with and
+  without the odometry fallback: final distance to the goal, min clearance (to what, when), the
+  share of steps without a camera estimate, the largest estimate error, divergence;
 * ``sensing_degradation`` over a wider grid than the tests: rms and largest tracking error,
   largest estimate error, divergence time, for camera latency, noise and link losses with and
   without the odometry fallback, to ``--stop-time`` (default 600 s);
@@ -24,20 +25,31 @@ from dataclasses import replace
 
 
 def scenario_rows():
-    from wmr_cosim.core.intelligent_space import ONLINE, intelligent_space_setup, simulate_intelligent_space
+    from wmr_cosim.core.intelligent_space import (ONLINE, POSITIONING, estimate_errors, intelligent_space_setup,
+                                                  simulate_intelligent_space)
     from wmr_cosim.core.online_planner import PERSON_SOURCE, OnlineParameters
+    from wmr_cosim.core.positioning import SOURCE_CAMERA
 
-    cases = [("on-line, circle a = 1 m (the scenario)", 1, ONLINE), ("off-line (the paper's planner)", 0, ONLINE)]
-    cases += [(f"on-line, circle a = {a} m", 1, replace(ONLINE, person_radius=a)) for a in (0.7, 1.5)]
-    cases += [(f"on-line, no prediction", 1, replace(ONLINE, prediction_points=0))]
-    cases += [(f"on-line, source (9) q = {q}", 1, OnlineParameters(person_model=PERSON_SOURCE, person_q=q))
+    cases = [("on-line, circle a = 1 m (the scenario)", 1, ONLINE, POSITIONING),
+             ("off-line (the paper's planner)", 0, ONLINE, POSITIONING)]
+    cases += [(f"on-line, circle a = {a} m", 1, replace(ONLINE, person_radius=a), POSITIONING) for a in (0.7, 1.5)]
+    cases += [("on-line, no prediction", 1, replace(ONLINE, prediction_points=0), POSITIONING)]
+    cases += [(f"on-line, source (9) q = {q}", 1, OnlineParameters(person_model=PERSON_SOURCE, person_q=q), POSITIONING)
               for q in (0.02, 0.05, 0.1)]
+    for up, down in ((60.0, 5.0), (30.0, 10.0)):
+        for fallback, how in ((1, "odometry"), (0, "hold")):
+            lossy = replace(POSITIONING, loss_mean_up_time=up, loss_mean_down_time=down, odometry_fallback=fallback)
+            cases.append((f"on-line, random link T_up = {up:g} s, T_down = {down:g} s, {how}", 1, ONLINE, lossy))
     rows = []
-    for label, mode, online in cases:
-        run = simulate_intelligent_space(intelligent_space_setup(mode, online=online))
+    for label, mode, online, positioning in cases:
+        run = simulate_intelligent_space(intelligent_space_setup(mode, online=online, positioning=positioning),
+                                         stop_on_divergence=True)
         c = run.clearance
+        source = run.signals["is_positioning.source"]
         rows.append(dict(case=label, final_distance=run.final_distance, min_clearance=c.distance, what=c.what,
-                         when=c.time))
+                         when=c.time, not_camera=sum(1 for v in source if v != SOURCE_CAMERA) / len(source),
+                         max_estimate_error=max(estimate_errors(run)),
+                         diverged_at=run.diverged[0] if run.diverged else None))
     return rows
 
 
