@@ -2,6 +2,7 @@
 planning, clearance, and what degraded sensing does to the loop."""
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -12,7 +13,7 @@ from wmr_cosim.core.errors import ParameterError
 from wmr_cosim.core.intelligent_space import (GOAL_TOLERANCE, PEOPLE, POSITIONING, REQUIRED_CLEARANCE,
                                               estimate_errors, intelligent_space_setup, sensing_degradation,
                                               simulate_intelligent_space)
-from wmr_cosim.core.positioning import PositioningParameters, SOURCE_CAMERA
+from wmr_cosim.core.positioning import SOURCE_CAMERA, SOURCE_HOLD, SOURCE_ODOMETRY, PositioningParameters
 from wmr_cosim.core.potential_field import reference_trajectory
 
 
@@ -143,3 +144,15 @@ def test_odometry_carries_the_loop_over_a_link_loss_that_holding_does_not(degrad
 
 def test_the_scenario_camera_is_the_documented_one():
     assert (POSITIONING.camera_period, POSITIONING.latency, POSITIONING.sigma_position) == (0.2, 1, 0.01)
+
+
+def test_a_random_link_is_hidden_by_odometry_and_fatal_without_it(online_run):
+    lossy = replace(POSITIONING, loss_mean_up_time=30.0, loss_mean_down_time=10.0)
+    run = simulate_intelligent_space(intelligent_space_setup(positioning=lossy), 300.0)
+    assert set(run.signals["is_positioning.source"]) == {SOURCE_CAMERA, SOURCE_ODOMETRY}
+    for name in ("plant.x", "plant.y", "planner.x_r", "planner.y_r"):  # the estimate stays within eps
+        assert run.signals[name] == online_run.signals[name][:3001], name
+    held = simulate_intelligent_space(intelligent_space_setup(positioning=replace(lossy, odometry_fallback=0)), 300.0,
+                                      stop_on_divergence=True)
+    assert held.diverged is not None and "diverged" in held.diverged[1]
+    assert SOURCE_HOLD in held.signals["is_positioning.source"]
