@@ -40,7 +40,7 @@ def main(argv=None):
     from wmr_cosim.orchestrator.slave import FmuSlave
     from wmr_cosim.orchestrator.system import load_system
     from wmr_cosim.ssp.paper_case import write_paper_case
-    from wmr_cosim.ssp.ssd import open_ssp
+    from wmr_cosim.ssp.read import open_ssp
 
     with tempfile.TemporaryDirectory() as folder:
         build_all(folder)

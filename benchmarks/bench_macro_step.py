@@ -67,7 +67,7 @@ def time_orchestrator(ssp, steps, algorithm):
     from wmr_cosim.orchestrator.master import Execution
     from wmr_cosim.orchestrator.simulate import resolve_settings
     from wmr_cosim.orchestrator.system import load_system
-    from wmr_cosim.ssp.ssd import open_ssp
+    from wmr_cosim.ssp.read import open_ssp
 
     with open_ssp(ssp) as package:
         system = load_system(package)
@@ -88,7 +88,7 @@ def time_fmpy_minimal(ssp, steps):
     from wmr_cosim.orchestrator.simulate import resolve_settings
     from wmr_cosim.orchestrator.slave import FmiLog, FmuSlave
     from wmr_cosim.orchestrator.system import load_system
-    from wmr_cosim.ssp.ssd import open_ssp
+    from wmr_cosim.ssp.read import open_ssp
 
     with open_ssp(ssp) as package:
         system = load_system(package)

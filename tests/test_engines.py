@@ -21,7 +21,8 @@ import pytest
 
 from wmr_cosim.orchestrator.simulate import simulate_ssp
 from wmr_cosim.ssp.paper_case import PARAMETER_SET, paper_case_structure, write_paper_case
-from wmr_cosim.ssp.ssd import read_structure, write_ssp
+from wmr_cosim.ssp.read import read_structure
+from wmr_cosim.ssp.write import write_ssp
 
 STOP_TIME = 300.0
 TOLERANCE = 1e-6

@@ -22,7 +22,7 @@ from wmr_cosim.components.build import COMPONENTS, fmu_path
 from wmr_cosim.orchestrator.master import Execution
 from wmr_cosim.orchestrator.system import derive_order, load_system
 from wmr_cosim.ssp.paper_case import write_paper_case
-from wmr_cosim.ssp.ssd import open_ssp
+from wmr_cosim.ssp.read import open_ssp
 
 from conftest import Host, get, set_
 

@@ -17,7 +17,7 @@ from wmr_cosim.orchestrator.master import Execution
 from wmr_cosim.orchestrator.results import read_results_csv, write_failure, write_results
 from wmr_cosim.orchestrator.simulate import simulate_ssp
 from wmr_cosim.orchestrator.system import derive_order, load_system
-from wmr_cosim.ssp.ssd import open_ssp
+from wmr_cosim.ssp.read import open_ssp
 
 
 def max_difference(a, b):

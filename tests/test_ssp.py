@@ -9,11 +9,12 @@ from fmpy.ssp.ssd import read_ssd
 from lxml import etree
 
 from wmr_cosim.core.errors import UserError
-from wmr_cosim.ssp import ssd
+from wmr_cosim.ssp.common import NAMESPACES
 from wmr_cosim.ssp.model import (MASTER_ANNOTATION, OSP_ANNOTATION, Component, Connection, Connector,
                                  MasterSettings, ParameterValue, SystemStructure)
 from wmr_cosim.ssp.schema import SSD_SCHEMA, SSV_SCHEMA, schema_dir
-from wmr_cosim.ssp.ssd import open_ssp, read_structure, ssd_bytes, ssv_bytes, write_ssp
+from wmr_cosim.ssp.read import open_ssp, read_structure
+from wmr_cosim.ssp.write import ssd_bytes, ssv_bytes, write_ssp
 
 RESOURCES = {"resources/source.fmu": b"not really an FMU", "resources/sink.fmu": b"nor this"}
 
@@ -75,7 +76,7 @@ def test_written_documents_are_valid_ssp_1_0(archive):
         assert_valid(z.read("SystemStructure.ssd"), SSD_SCHEMA)
         assert_valid(z.read("resources/source.ssv"), SSV_SCHEMA)
         root = etree.fromstring(z.read("SystemStructure.ssd"))
-    inline = root.findall(".//ssd:ParameterValues/ssv:ParameterSet", ssd.NAMESPACES)
+    inline = root.findall(".//ssd:ParameterValues/ssv:ParameterSet", NAMESPACES)
     assert [s.get("name") for s in inline] == ["override", "inline"]
     for element in inline:  # SSD 1.0 leaves ParameterValues unchecked (lax): check them against SSV
         assert official(SSV_SCHEMA).validate(element)
@@ -134,19 +135,19 @@ def test_units_are_defined_where_they_are_used(archive):
     with zipfile.ZipFile(archive) as z:
         root = etree.fromstring(z.read("SystemStructure.ssd"))
         ssv_root = etree.fromstring(z.read("resources/source.ssv"))
-    defined = {u.get("name") for u in root.iterfind("ssd:Units/ssc:Unit", ssd.NAMESPACES)}
-    used = {t.get("unit") for t in root.iterfind(".//ssd:Connector/ssc:Real", ssd.NAMESPACES)}
-    used |= {t.get("unit") for t in root.iterfind(".//ssv:Real", ssd.NAMESPACES)}
+    defined = {u.get("name") for u in root.iterfind("ssd:Units/ssc:Unit", NAMESPACES)}
+    used = {t.get("unit") for t in root.iterfind(".//ssd:Connector/ssc:Real", NAMESPACES)}
+    used |= {t.get("unit") for t in root.iterfind(".//ssv:Real", NAMESPACES)}
     assert used == {"m/s", "s"} and used <= defined
-    ssv_defined = {u.get("name") for u in ssv_root.iterfind("ssv:Units/ssc:Unit", ssd.NAMESPACES)}
-    ssv_used = {t.get("unit") for t in ssv_root.iterfind(".//ssv:Real", ssd.NAMESPACES)} - {None}
+    ssv_defined = {u.get("name") for u in ssv_root.iterfind("ssv:Units/ssc:Unit", NAMESPACES)}
+    ssv_used = {t.get("unit") for t in ssv_root.iterfind(".//ssv:Real", NAMESPACES)} - {None}
     assert ssv_used == ssv_defined == {"m/s", "1"}
 
 
 def test_step_size_is_written_for_libcosim_and_for_us(archive):
     with zipfile.ZipFile(archive) as z:
         root = etree.fromstring(z.read("SystemStructure.ssd"))
-    annotations = root.findall("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation", ssd.NAMESPACES)
+    annotations = root.findall("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation", NAMESPACES)
     assert [a.get("type") for a in annotations] == [OSP_ANNOTATION, MASTER_ANNOTATION]
     # libcosim matches on the prefixed names and iterates all children of osp:Algorithm
     algorithm = annotations[0][0]
@@ -160,8 +161,8 @@ def test_without_master_settings_there_are_no_annotations(tmp_path):
     structure = small_structure()
     structure.master = MasterSettings()
     root = etree.fromstring(ssd_bytes(structure))
-    assert root.find("ssd:DefaultExperiment/ssd:Annotations", ssd.NAMESPACES) is None
-    assert root.find("ssd:DefaultExperiment", ssd.NAMESPACES).attrib == {"startTime": "1.0", "stopTime": "11.5"}
+    assert root.find("ssd:DefaultExperiment/ssd:Annotations", NAMESPACES) is None
+    assert root.find("ssd:DefaultExperiment", NAMESPACES).attrib == {"startTime": "1.0", "stopTime": "11.5"}
     write_ssp(structure, tmp_path / "a.ssp", RESOURCES)
     assert read_structure(tmp_path / "a.ssp").master == MasterSettings()
 

@@ -8,7 +8,7 @@ import zipfile
 import pytest
 
 from wmr_cosim.core.errors import UserError
-from wmr_cosim.ssp.ssd import open_ssp, read_structure
+from wmr_cosim.ssp.read import open_ssp, read_structure
 
 NAMESPACES = (
     'xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '

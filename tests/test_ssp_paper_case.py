@@ -16,7 +16,7 @@ from wmr_cosim.core.errors import UserError
 from wmr_cosim.ssp.model import MasterSettings
 from wmr_cosim.ssp.paper_case import PARAMETER_SET, paper_case_structure, write_paper_case
 from wmr_cosim.ssp.schema import SSD_SCHEMA, SSV_SCHEMA, schema_dir
-from wmr_cosim.ssp.ssd import open_ssp, read_structure
+from wmr_cosim.ssp.read import open_ssp, read_structure
 
 ELEMENTS = ["planner", "pifc_v", "pifc_theta", "plant", "disturbance"]
 FIG_3 = [

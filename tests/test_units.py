@@ -13,7 +13,8 @@ from wmr_cosim.core.errors import UserError
 from wmr_cosim.orchestrator.system import load_system
 from wmr_cosim.ssp.model import Connection
 from wmr_cosim.ssp.paper_case import paper_case_structure, write_paper_case
-from wmr_cosim.ssp.ssd import open_ssp, write_ssp
+from wmr_cosim.ssp.read import open_ssp
+from wmr_cosim.ssp.write import write_ssp
 
 # Every PI-FC variable whose value is in the units of the loop it serves, C-1 (m/s) or C-2 (rad).
 IN_LOOP_UNITS = {"r", "y", "u", "r_f", "e", "k_p", "B_e", "K_P", "K_I", "B_de", "B_du"}

@@ -43,7 +43,7 @@ from .components.record import FINGERPRINT_MEMBER
 from .components.interface import UNITS
 from .core.errors import UserError
 from .ssp import schema
-from .ssp.ssd import NAMESPACES, SSD_NAME, _relative_path
+from .ssp.common import NAMESPACES, SSD_NAME, relative_path
 
 __all__ = ["Report", "artefacts", "validate", "validate_fmu", "validate_ssp", "loader_problems",
            "LINUX64", "LOADER_CONFIG", "LOADER_KEYS"]
@@ -274,7 +274,7 @@ class _SspCheck:
 
     def member(self, source, element, who):
         """The archive member ``source`` (relative to the SSD) refers to, or None with a problem."""
-        relative = _relative_path(source)
+        relative = relative_path(source)
         if relative is None:
             self.problem(SSD_NAME, element, f"{who} refers to {source!r}, which is not a relative path inside "
                          "the archive")

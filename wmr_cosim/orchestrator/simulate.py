@@ -5,7 +5,7 @@ import threading
 from dataclasses import dataclass
 
 from ..core.errors import UserError
-from ..ssp.ssd import open_ssp
+from ..ssp.read import open_ssp
 from .interrupt import StopSignals, deferring
 from .master import ALGORITHMS, DEFAULT_BOUND, Execution
 from .system import derive_order, load_system

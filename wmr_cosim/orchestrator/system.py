@@ -173,7 +173,7 @@ def _model_description(path, cache, package):
 
 
 def load_system(package):
-    """Join the structure of an opened SSP (``ssp.ssd.open_ssp``) with its FMUs: a :class:`LoadedSystem`."""
+    """Join the structure of an opened SSP (``ssp.read.open_ssp``) with its FMUs: a :class:`LoadedSystem`."""
     structure = package.structure
     warnings = []
     elements = []

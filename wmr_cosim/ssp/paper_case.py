@@ -26,7 +26,7 @@ from ..core.errors import UserError
 from ..core.pifc import MODE_FUZZY
 from ..core.planner import INCREMENT_BACKWARD
 from .model import Component, Connection, Connector, MasterSettings, ParameterValue, SystemStructure
-from .ssd import SSD_NAME, ssd_bytes, ssv_bytes, write_ssp
+from .write import SSD_NAME, ssd_bytes, ssv_bytes, write_ssp
 
 __all__ = ["SSP_NAME", "PARAMETER_SET", "ELEMENTS", "CONNECTIONS", "paper_case_structure", "write_paper_case"]
 
