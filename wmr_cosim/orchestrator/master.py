@@ -6,11 +6,13 @@ in initialization mode to the inputs they feed, and leaves initialization mode;
 :meth:`Execution.run` steps to the stop time; :meth:`Execution.close` frees the FMUs.
 
 The stepping loop works on one flat array of all Real outputs (``values``).  For
-every element the value references, its input buffer, the positions its inputs take
-from ``values`` and a pointer to its slice of ``values`` are prepared once; a macro
-step is then, per element, one ``fmi2SetReal``, one ``fmi2DoStep`` and one
-``fmi2GetReal`` that writes straight into ``values``, and one copy of ``values`` into
-the preallocated result array.  Nothing is allocated and nothing looked up by name.
+every element three plans are prepared once, one per phase of a macro step: its
+:class:`Inputs` (value references, input buffer, the positions its inputs take from
+``values``), its :class:`Step` and its :class:`Outputs` (value references and a pointer
+to its slice of ``values``).  A macro step is then, per element, one ``fmi2SetReal``,
+one ``fmi2DoStep`` and one ``fmi2GetReal`` that writes straight into ``values``, and
+one copy of ``values`` into the preallocated result array.  Nothing is allocated and
+nothing looked up by name.
 
 * Gauss-Seidel: elements step in order; each reads its inputs just before it steps,
   so it sees the outputs its predecessors produced in this macro step.
@@ -27,6 +29,7 @@ import math
 import signal
 import time as _time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -40,6 +43,38 @@ ALGORITHMS = ("gauss-seidel", "jacobi")
 DEFAULT_BOUND = 1e6
 STEP_TOLERANCE = 1e-9  # relative, for whole numbers of steps and sampling periods
 MAX_RESULT_BYTES = 8 * 2**30  # the result array of one run is kept in memory
+
+
+class Inputs(NamedTuple):
+    """How one element's connected inputs are set: ``buf[i] = values[j]`` for ``(i, j)`` in ``gather``, then
+    ``set_real(comp, vr, n, buf)``."""
+
+    set_real: object
+    comp: object
+    vr: object
+    n: int
+    buf: object
+    gather: tuple
+    slave: FmuSlave
+
+
+class Step(NamedTuple):
+    """How one element steps: ``do_step(comp, t, h, 1)``."""
+
+    do_step: object
+    comp: object
+    slave: FmuSlave
+
+
+class Outputs(NamedTuple):
+    """How one element's outputs reach ``values``: ``get_real(comp, vr, n, ptr)``, ``ptr`` its slice of ``values``."""
+
+    get_real: object
+    comp: object
+    vr: object
+    n: int
+    ptr: object
+    slave: FmuSlave
 
 
 @dataclass
@@ -155,22 +190,31 @@ class Execution:
         self._prepare()
 
     def _prepare(self):
+        """The three phase plans of every element, in stepping order (see the module's docstring)."""
         feeds = {link.target: link.source for link in self.system.links}
-        self._plan = []
+        inputs, steps, outputs = [], [], []
         for name in self.order:
             e = self.system.element(name)
             slave = self.slaves[name]
             variables = e.variables
-            inputs = [i for i in e.inputs if (name, i) in feeds]
-            gather = tuple((k, self._position[".".join(feeds[(name, i)])]) for k, i in enumerate(inputs))
-            n_in = len(inputs)
+            connected = [i for i in e.inputs if (name, i) in feeds]
+            gather = tuple((k, self._position[".".join(feeds[(name, i)])]) for k, i in enumerate(connected))
+            n_in = len(connected)
             n_out = len(e.outputs)
-            in_vr = (ctypes.c_uint * max(1, n_in))(*[variables[i].valueReference for i in inputs])
+            in_vr = (ctypes.c_uint * max(1, n_in))(*[variables[i].valueReference for i in connected])
             out_vr = (ctypes.c_uint * max(1, n_out))(*[variables[o].valueReference for o in e.outputs])
             in_buf = (ctypes.c_double * max(1, n_in))()
             out_ptr = ctypes.cast(ctypes.byref(self.values, 8 * self._offset[name]), ctypes.POINTER(ctypes.c_double))
-            self._plan.append((slave.fmi2SetReal, slave.fmi2DoStep, slave.fmi2GetReal, slave.component, in_vr, n_in,
-                               in_buf, gather, out_vr, n_out, out_ptr, slave))
+            comp = slave.component
+            inputs.append(Inputs(slave.fmi2SetReal, comp, in_vr, n_in, in_buf, gather, slave))
+            steps.append(Step(slave.fmi2DoStep, comp, slave))
+            outputs.append(Outputs(slave.fmi2GetReal, comp, out_vr, n_out, out_ptr, slave))
+        #: Per element, in order: its inputs (n = 0 if it has no connected input), its step, its outputs.
+        self._elements = tuple(zip(inputs, steps, outputs))
+        #: Each phase over all elements; only the elements with connected inputs set any.
+        self._inputs = tuple(i for i in inputs if i.n)
+        self._steps = tuple(steps)
+        self._outputs = tuple(outputs)
 
     def initialize(self):
         """Parameters, initial values through the connections, then leave initialization mode."""
@@ -181,16 +225,16 @@ class Execution:
                 self._guard(slave.set_values, dict(e.parameters))
         # Outputs known in initialization mode (e.g. the plant's initial state) reach their inputs,
         # in stepping order, so that an element reads what its predecessors show.
-        for step in self._plan:
-            self._read_outputs(step)
-        for step in self._plan:
-            self._write_inputs(step)
-            self._read_outputs(step)
+        for outputs in self._outputs:
+            self._read_outputs(outputs)
+        for inputs, _, outputs in self._elements:
+            self._write_inputs(inputs)
+            self._read_outputs(outputs)
         for name in self.order:
             slave = self.slaves[name]
             self._guard(slave.call, "fmi2ExitInitializationMode", slave.fmu.exitInitializationMode, user_error=True)
-        for step in self._plan:
-            self._read_outputs(step)
+        for outputs in self._outputs:
+            self._read_outputs(outputs)
         self.data[0] = np.ctypeslib.as_array(self.values)[: len(self.columns)]
         self.parameters = self._parameters()
 
@@ -202,18 +246,18 @@ class Execution:
             out[e.name] = self._guard(self.slaves[e.name].get_values, names) if names else {}
         return out
 
-    def _write_inputs(self, step):
-        set_real, _, _, comp, in_vr, n_in, in_buf, gather, _, _, _, slave = step
-        if n_in:
+    def _write_inputs(self, inputs):
+        if inputs.n:
             values = self.values
-            for i, j in gather:
-                in_buf[i] = values[j]
-            self._status(slave, "fmi2SetReal", set_real(comp, in_vr, n_in, in_buf), None)
+            for i, j in inputs.gather:
+                inputs.buf[i] = values[j]
+            self._status(inputs.slave, "fmi2SetReal", inputs.set_real(inputs.comp, inputs.vr, inputs.n, inputs.buf),
+                         None)
 
-    def _read_outputs(self, step):
-        _, _, get_real, comp, _, _, _, _, out_vr, n_out, out_ptr, slave = step
-        if n_out:
-            self._status(slave, "fmi2GetReal", get_real(comp, out_vr, n_out, out_ptr), None)
+    def _read_outputs(self, outputs):
+        if outputs.n:
+            self._status(outputs.slave, "fmi2GetReal", outputs.get_real(outputs.comp, outputs.vr, outputs.n,
+                                                                        outputs.ptr), None)
 
     # -- the run ----------------------------------------------------------------------
 
@@ -258,27 +302,30 @@ class Execution:
         return RunInterrupted(signum, float(self.times[rows - 1]), self.result(rows))
 
     def _loop_locals(self):
-        """What a stepping loop keeps in local variables: values, plan, t0, h, the row copy, the checks."""
+        """What a stepping loop keeps in local variables: values, t0, h, the row copy, the checks."""
         row = ctypes.sizeof(ctypes.c_double) * len(self.columns)
         stopped = self.stop.is_set if self.stop is not None else _never
-        return (self.values, self._plan, self.start_time, self.step_size, ctypes.memmove, row,
+        return (self.values, self.start_time, self.step_size, ctypes.memmove, row,
                 ctypes.addressof(self.values), self.data.ctypes.data, self._check, stopped)
 
     def _gauss_seidel(self, k0, k1):
-        values, plan, t0, h, memmove, row, src, dst, check, stopped = self._loop_locals()
+        values, t0, h, memmove, row, src, dst, check, stopped = self._loop_locals()
+        elements = self._elements
         for k in range(k0, k1):
             t = t0 + k * h
-            for set_real, do_step, get_real, comp, in_vr, n_in, in_buf, gather, out_vr, n_out, out_ptr, slave in plan:
+            # One element's three plans share its comp and slave: they are read from its Step.
+            for (set_real, _, in_vr, n_in, buf, gather, _), (do_step, comp, slave), (get_real, _, out_vr, n_out, ptr, _) \
+                    in elements:
                 if n_in:
                     for i, j in gather:
-                        in_buf[i] = values[j]
-                    status = set_real(comp, in_vr, n_in, in_buf)
+                        buf[i] = values[j]
+                    status = set_real(comp, in_vr, n_in, buf)
                     if status:
                         check(k, slave, "fmi2SetReal", status)
                 status = do_step(comp, t, h, 1)
                 if status:
                     check(k, slave, "fmi2DoStep", status)
-                status = get_real(comp, out_vr, n_out, out_ptr)
+                status = get_real(comp, out_vr, n_out, ptr)
                 if status:
                     check(k, slave, "fmi2GetReal", status)
             memmove(dst + (k + 1) * row, src, row)
@@ -286,23 +333,23 @@ class Execution:
                 raise _Stopped(k + 1)
 
     def _jacobi(self, k0, k1):
-        values, plan, t0, h, memmove, row, src, dst, check, stopped = self._loop_locals()
+        values, t0, h, memmove, row, src, dst, check, stopped = self._loop_locals()
+        all_inputs, steps, all_outputs = self._inputs, self._steps, self._outputs
         for k in range(k0, k1):
             t = t0 + k * h
             # Every element reads its inputs before any element steps: the previous step's outputs.
-            for set_real, _, _, comp, in_vr, n_in, in_buf, gather, _, _, _, slave in plan:
-                if n_in:
-                    for i, j in gather:
-                        in_buf[i] = values[j]
-                    status = set_real(comp, in_vr, n_in, in_buf)
-                    if status:
-                        check(k, slave, "fmi2SetReal", status)
-            for _, do_step, _, comp, _, _, _, _, _, _, _, slave in plan:
+            for set_real, comp, vr, n, buf, gather, slave in all_inputs:
+                for i, j in gather:
+                    buf[i] = values[j]
+                status = set_real(comp, vr, n, buf)
+                if status:
+                    check(k, slave, "fmi2SetReal", status)
+            for do_step, comp, slave in steps:
                 status = do_step(comp, t, h, 1)
                 if status:
                     check(k, slave, "fmi2DoStep", status)
-            for _, _, get_real, comp, _, _, _, _, out_vr, n_out, out_ptr, slave in plan:
-                status = get_real(comp, out_vr, n_out, out_ptr)
+            for get_real, comp, vr, n, ptr, slave in all_outputs:
+                status = get_real(comp, vr, n, ptr)
                 if status:
                     check(k, slave, "fmi2GetReal", status)
             memmove(dst + (k + 1) * row, src, row)
