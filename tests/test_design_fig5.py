@@ -10,8 +10,9 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
 from wmr_cosim.core.errors import ParameterError
-from wmr_cosim.design.fig5 import (DESIGN_COLUMNS, beta_grid, design_diagrams, performance_indices, plot_design,
-                                   step_indices, write_design)
+from wmr_cosim.design.fig5 import (DESIGN_COLUMNS, beta_grid, design_diagrams, performance_indices, step_indices,
+                                   write_design)
+from wmr_cosim.figures.design import plot_design
 from wmr_cosim.design.loops import (closed_loop_13, eso_closed_loop, filtered_closed_loop, open_loop_14,
                                     phase_margin_closed_form, reference_filter)
 

@@ -9,8 +9,9 @@ from scipy.linalg import expm
 
 from wmr_cosim.core.errors import ParameterError
 from wmr_cosim.design.loops import closed_loop_13, eso_closed_loop
-from wmr_cosim.design.sensitivity import (NominalLoop, closed_loop_24, closed_loop_24_matrices, plot_sensitivity,
-                                          sensitivity_model, sensitivity_response, write_sensitivity)
+from wmr_cosim.design.sensitivity import (NominalLoop, closed_loop_24, closed_loop_24_matrices, sensitivity_model,
+                                          sensitivity_response, write_sensitivity)
+from wmr_cosim.figures.design import plot_sensitivity
 
 LOOPS = [NominalLoop(4.0, 1.0, 1.0), NominalLoop(6.0, 0.5, 2.0), NominalLoop(2.2, 1.7, 0.3)]
 SETS = [(p, i) for p in ("k_p", "T_sigma") for i in ("reference", "disturbance")]

@@ -15,7 +15,7 @@ import pytest
 from fmpy import read_model_description
 from matplotlib.quiver import Quiver
 
-from wmr_cosim.orchestrator.plots import draw_figures
+from wmr_cosim.figures.run import draw_figures
 
 REFERENCE = Path(__file__).parent / "data" / "paper_case_ref.csv"
 

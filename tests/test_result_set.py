@@ -13,7 +13,7 @@ import pytest
 
 from wmr_cosim import fileio
 from wmr_cosim.cli import main
-from wmr_cosim.orchestrator import plots
+from wmr_cosim.figures import run as run_figures
 from wmr_cosim.orchestrator.results import inconsistent_files, write_results
 from wmr_cosim.orchestrator.simulate import simulate_ssp
 
@@ -43,7 +43,7 @@ def earlier(complete_run, tmp_path):
 
 def test_summary_records_every_file_of_the_set(earlier):
     summary = json.loads((earlier / "summary.json").read_text())
-    assert set(summary["files"]) == {"results.csv", *plots.FIGURES.values()}
+    assert set(summary["files"]) == {"results.csv", *run_figures.FIGURES.values()}
     assert summary["files"]["results.csv"]["bytes"] == (earlier / "results.csv").stat().st_size
 
 
@@ -51,7 +51,7 @@ def test_summary_records_every_file_of_the_set(earlier):
 def test_a_signal_while_the_files_are_written_leaves_all_the_earlier_ones(paper_ssp, earlier, monkeypatch,
                                                                            capsys, signum, status):
     before = snapshot(earlier)
-    real_figure, real_stage = plots.figure_control, fileio.FileSet.stage
+    real_figure, real_stage = run_figures.figure_control, fileio.FileSet.stage
     staged = []
 
     def figure_then_signal(*args):  # fig9 is written; the signal comes as fig10 is drawn
@@ -63,12 +63,12 @@ def test_a_signal_while_the_files_are_written_leaves_all_the_earlier_ones(paper_
         staged.append(path.name)
         real_stage(self, path, tmp)
 
-    monkeypatch.setattr(plots, "figure_control", figure_then_signal)
+    monkeypatch.setattr(run_figures, "figure_control", figure_then_signal)
     monkeypatch.setattr(fileio.FileSet, "stage", stage)
     assert main(["run", str(paper_ssp), "--out", str(earlier), *RUN]) == status
     assert capsys.readouterr().err.startswith(f"wmr-cosim run: interrupted ({signal.Signals(signum).name})")
     # the signal is acted on once fig10 is complete, not inside matplotlib's drawing
-    assert staged == ["results.csv", *plots.FIGURES.values()]
+    assert staged == ["results.csv", *run_figures.FIGURES.values()]
     assert snapshot(earlier) == before  # results.csv, figures, summary.json, failure.json: all as they were
     assert not [p for p in earlier.iterdir() if p.name.endswith(".part")]
 
@@ -89,7 +89,7 @@ def test_a_signal_during_the_renames_waits_for_the_last_one(paper_ssp, earlier, 
     assert main(["run", str(paper_ssp), "--out", str(earlier), *RUN]) == 143
     monkeypatch.undo()
     assert capsys.readouterr().err.startswith("wmr-cosim run: interrupted (SIGTERM)")
-    assert renamed == ["results.csv", *plots.FIGURES.values(), "summary.json"]  # the record last
+    assert renamed == ["results.csv", *run_figures.FIGURES.values(), "summary.json"]  # the record last
     after = snapshot(earlier)
     assert "failure.json" not in after  # the set's stale report went with the new set
     assert all(after[name] != before[name] for name in after)  # every file is the new run's

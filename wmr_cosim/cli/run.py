@@ -98,7 +98,7 @@ def _run(args, stop):
     from ..orchestrator.simulate import simulate_ssp
 
     limits = parse_limits(args.unpack_limits) if args.unpack_limits is not None else None
-    figures = () if args.no_plots else __import__("wmr_cosim.orchestrator.plots", fromlist=["FIGURES"]).FIGURES.values()
+    figures = () if args.no_plots else __import__("wmr_cosim.figures.run", fromlist=["FIGURES"]).FIGURES.values()
     out = ensure_output_dir(args.out, (RESULTS, SUMMARY, FAILURE, PARTIAL, *figures))
     quiet = args.quiet
     ssp = Path(args.ssp) if args.ssp else _paper_case(out, quiet)
@@ -131,7 +131,7 @@ def _run(args, stop):
     progress.close()
     figures = []
     if not args.no_plots:
-        from ..orchestrator.plots import write_figures
+        from ..figures.run import write_figures
 
         def more():
             figures.extend(write_figures(result, out))

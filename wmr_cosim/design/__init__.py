@@ -8,7 +8,7 @@ python-control for the loops and their responses.
 * :mod:`.tuning`: steps 3, 6 and 7 of section III as a calculator.
 * :mod:`.fig5`: overshoot, settling times and phase margin versus beta (Fig. 5).
 * :mod:`.sensitivity`: the closed loop (24) and its four sensitivity models (25), (26).
-* :mod:`.output`: CSV and PNG files, written atomically.
+* :mod:`.output`: CSV and PNG files, written atomically (the figures: :mod:`wmr_cosim.figures.design`).
 
 Everything public in these modules (their ``__all__``) is importable from here.
 """

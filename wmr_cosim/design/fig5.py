@@ -33,7 +33,8 @@ from ..core.reference_filter import GOLDEN_RATIO_SQUARED, REF_FILTER_16, REF_FIL
 from .guard import DesignParameterError, number, require_count, require_number
 from .loops import (BETA_DIAGRAM_MAX, filter_kind, filtered_closed_loop, open_loop_14,
                     require_design_beta)
-from .output import new_figure, write_results
+from ..figures.design import plot_design
+from .output import write_results
 
 __all__ = [
     "DEFAULT_BAND",
@@ -51,7 +52,6 @@ __all__ = [
     "performance_indices",
     "beta_grid",
     "design_diagrams",
-    "plot_design",
     "write_design",
 ]
 
@@ -66,8 +66,6 @@ _STEPS_PER_FASTEST = 20.0
 _EXTRA_DECAY = 12.0
 _MAX_SAMPLES = 200_000
 _ROUND_OFF = 1e-10  # relative excess over the final value below which there is no overshoot
-
-_LOG_TICKS = (1, 2, 3, 5, 7, 10, 15, 20, 30, 50, 70, 100, 150, 200, 300, 500, 700, 1000, 2000, 5000)
 
 StepIndices = namedtuple("StepIndices", "overshoot_pct settling_time first_settling_time peak_time peak final_value")
 StepIndices.__doc__ = (
@@ -315,44 +313,6 @@ def design_diagrams(betas, ref_filter="none", band=DEFAULT_BAND):
     band = require_band(band)
     rows = np.array([performance_indices(b, kind, band) for b in np.asarray(betas, dtype=float)])
     return Fig5Diagrams(REF_FILTER_NAMES[kind], band, *rows.T)
-
-
-def _filter_title(ref_filter):
-    return {"none": "no reference filter", "15": "reference filter (15)", "16": "reference filter (16)"}[ref_filter]
-
-
-def plot_design(diagrams):
-    """The four Fig. 5 curves on a 2 x 2 grid, beta on a logarithmic axis: return the figure."""
-    fig, axes = new_figure(2, 2)
-    pct = f"{100 * diagrams.band:g} %"
-    panels = (
-        ("overshoot_pct", r"overshoot $\sigma_1$ (%)"),
-        ("settling_time", rf"settling time $t_s/T_\Sigma$ (band $\pm${pct})"),
-        ("first_settling_time", rf"first settling time $t_1/T_\Sigma$ (band $\pm${pct})"),
-        ("phase_margin_deg", r"phase margin $\varphi_r$ (deg), of (14)"),
-    )
-    lo, hi = diagrams.beta[0], diagrams.beta[-1]
-    ticks = [lo] + [t for t in (1.5, 2, 3, 4, 5, 7, 10, 15, 20) if 1.15 * lo < t <= hi]
-    for ax, (name, label) in zip(axes.flat, panels):
-        ax.plot(diagrams.beta, getattr(diagrams, name), color="C0")
-        ax.set_xscale("log")
-        ax.minorticks_off()
-        if name == "settling_time":  # t_s grows without bound as beta -> 1: logarithmic axis
-            ax.set_yscale("log")
-            values = diagrams.settling_time
-            yt = [v for v in _LOG_TICKS if values.min() / 1.05 <= v <= values.max() * 1.05]
-            ax.set_yticks(yt, [f"{v:g}" for v in yt])
-            ax.minorticks_off()
-        ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
-        ax.set_xlim(lo, hi)
-        ax.set_xlabel(r"$\beta$")
-        ax.set_ylabel(label)
-        if name == "overshoot_pct":
-            ax.set_ylim(bottom=0.0, top=max(1.0, 1.05 * float(np.max(diagrams.overshoot_pct))))
-        ax.grid(True, alpha=0.4)
-    fig.suptitle(rf"Fig. 5: performance indices of the ESO loop (13), (14) versus $\beta$, "
-                 f"{_filter_title(diagrams.ref_filter)}")
-    return fig
 
 
 def write_design(out_dir, diagrams):

@@ -1,7 +1,6 @@
 """Result files of the design tools: CSV columns and PNG figures, written atomically.
 
-Figures are drawn on a bare :class:`matplotlib.figure.Figure` (the Agg canvas, no
-display, no pyplot state), and both kinds of file go through
+The figures are drawn by :mod:`wmr_cosim.figures.design`; both kinds of file go through
 :func:`wmr_cosim.fileio.atomic_write`, so a failed run never leaves a partial file.
 """
 
@@ -9,12 +8,12 @@ import csv
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from ..core.errors import UserError
 from ..fileio import atomic_write, ensure_output_dir
+from ..figures import save_figure
 
-__all__ = ["write_columns_csv", "new_figure", "save_figure", "write_results"]
+__all__ = ["write_columns_csv", "write_results"]
 
 
 def write_columns_csv(path, columns):
@@ -32,20 +31,6 @@ def write_columns_csv(path, columns):
     return path
 
 
-def new_figure(rows, cols, width=10.0, height=7.0):
-    """A figure with a ``rows`` x ``cols`` grid of axes: return ``(fig, axes)``."""
-    fig = Figure(figsize=(width, height), layout="constrained")
-    axes = fig.subplots(rows, cols, squeeze=False)
-    return fig, axes
-
-
-def save_figure(path, fig, dpi=120):
-    """Save ``fig`` as PNG at ``path``, atomically."""
-    with atomic_write(path, "wb") as f:
-        fig.savefig(f, format="png", dpi=dpi)
-    return path
-
-
 def write_results(out_dir, stem, columns, fig):
     """Create ``out_dir`` and write ``stem.csv`` (the columns) and ``stem.png`` (the figure) in it.
 
@@ -55,6 +40,6 @@ def write_results(out_dir, stem, columns, fig):
     """
     out = Path(ensure_output_dir(out_dir))
     try:
-        return write_columns_csv(out / f"{stem}.csv", columns), save_figure(out / f"{stem}.png", fig)
+        return write_columns_csv(out / f"{stem}.csv", columns), save_figure(fig, out / f"{stem}.png")
     except OSError as e:  # a folder that cannot hold files: the user's to fix, not a bug
         raise UserError(f"--out {out}: cannot write {stem}.csv and {stem}.png there ({e.strerror})") from None

@@ -45,7 +45,8 @@ from ..core.errors import require_positive
 from .guard import (GAIN_RANGE, TIME_RANGE, DesignParameterError, number, require_count, require_finite_results,
                     require_number, require_range)
 from .loops import require_design_beta
-from .output import new_figure, write_results
+from ..figures.design import plot_sensitivity
+from .output import write_results
 
 __all__ = [
     "SENSITIVITY_PARAMETERS",
@@ -58,7 +59,6 @@ __all__ = [
     "sensitivity_model",
     "sensitivity_system",
     "sensitivity_response",
-    "plot_sensitivity",
     "write_sensitivity",
 ]
 
@@ -382,38 +382,6 @@ def sensitivity_response(loop, param, input="reference", stop_time=None, points=
                              y_predicted=extra.get("y_predicted"), y_perturbed=extra.get("y_perturbed"))
     return SensitivityResponse(loop, param, input, resp.time, y, sigma, resp.states[3:], resp.states[:3], resp,
                                **extra)
-
-
-_PARAM_TEX = {"k_p": r"k_p", "T_sigma": r"T_\Sigma"}
-
-
-def plot_sensitivity(response):
-    """Output y (with the prediction and the perturbed output) and the sensitivity functions: return the figure."""
-    r = response
-    fig, axes = new_figure(2, 1, width=9.0, height=7.0)
-    top, bottom = axes[:, 0]
-    a = _PARAM_TEX[r.param]
-    top.plot(r.time, r.y, color="C0", label=r"nominal $y_0$")
-    if r.delta is not None:
-        change = f"{100 * r.delta:+g} %"
-        top.plot(r.time, r.y_perturbed, color="C3", label=rf"true $y$, ${a}$ {change}")
-        top.plot(r.time, r.y_predicted, color="C2", ls="--",
-                 label=rf"prediction $y_0 + \sigma\,\Delta {a}$, ${a}$ {change}")
-    top.set_ylabel("y")
-    top.legend(loc="best")
-    top.set_title(f"{r.input} step, sensitivity to ${a}$ ($\\beta$ = {r.loop.beta:g}, "
-                  f"$T_{{\\Sigma 0}}$ = {r.loop.T_sigma0:g} s, $k_{{p0}}$ = {r.loop.k_p0:g})")
-    labels = (r"$\sigma = \lambda_1$", r"$\lambda_2$", r"$\lambda_3$")
-    for i, (values, label) in enumerate(zip(r.lambdas, labels)):
-        bottom.plot(r.time, values, color=f"C{i}", lw=2.0 if i == 0 else 1.0, label=label)
-    bottom.set_ylabel(rf"$\partial x_j / \partial {a}$")
-    bottom.set_xlabel("time (s)")
-    bottom.legend(loc="best")
-    for ax in (top, bottom):
-        ax.axhline(0.0, color="0.6", lw=0.5)
-        ax.set_xlim(r.time[0], r.time[-1])
-        ax.grid(True, alpha=0.4)
-    return fig
 
 
 def write_sensitivity(out_dir, response):

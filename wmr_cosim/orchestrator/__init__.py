@@ -3,7 +3,7 @@
 * :mod:`.system` joins an SSP structure with its FMUs and checks wiring and parameters;
 * :mod:`.master` is the fixed-step master (Gauss-Seidel, Jacobi);
 * :mod:`.simulate` resolves the settings and runs an SSP: :func:`simulate_ssp`;
-* :mod:`.results` and :mod:`.plots` write what a run produced;
+* :mod:`.results` writes what a run produced (its figures: :mod:`wmr_cosim.figures.run`);
 * :mod:`.in_process` runs the loop of Fig. 3 from the core math, the reference.
 
 From Python::

@@ -3,18 +3,17 @@
 
 They need the roles of Fig. 3 in the system: a ``wmr_planner`` element (reference,
 obstacles, goal) and a ``wmr_plant`` element whose inputs u1, u2 are fed by the
-controllers.  Each figure function returns its :class:`matplotlib.figure.Figure`, drawn
-on a bare figure (the Agg canvas, no pyplot state), and writes it as a PNG file,
-atomically, when given a path; :func:`draw_figures` returns them all by key of
-:data:`FIGURES`, so what is drawn can be read back from the artists.
+controllers.  Each figure function returns its :class:`matplotlib.figure.Figure`
+(:func:`wmr_cosim.figures.new_figure`), and writes it as a PNG file when given a path
+(:func:`wmr_cosim.figures.save_figure`); :func:`draw_figures` returns them all by key
+of :data:`FIGURES`, so what is drawn can be read back from the artists.
 """
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from ..components.planner_fmu.interface import core_parameters
 from ..core.potential_field import field
-from ..fileio import atomic_write
+from . import new_figure, save_figure
 
 __all__ = ["FIGURES", "draw_figures", "write_figures", "figure7", "figure8", "figure_control"]
 
@@ -31,15 +30,16 @@ def _source_of(result, target):
 
 
 def _save(fig, path):
+    """``fig``, written to ``path`` first if one is given."""
     if path is not None:
-        with atomic_write(path, "wb") as f:
-            fig.savefig(f, format="png", dpi=120)
+        save_figure(fig, path)
     return fig
 
 
 def _new(width, height):
-    fig = Figure(figsize=(width, height))
-    return fig, fig.subplots()
+    """A figure with one axes: ``(fig, ax)``."""
+    fig, axes = new_figure(width, height)
+    return fig, axes[0, 0]
 
 
 def _scene(ax, planner):
