@@ -19,6 +19,7 @@ from matplotlib.image import imread
 from published import PAPER_CASE, RESULTS_HEADER
 
 from wmr_cosim.cli import main
+from wmr_cosim.orchestrator.algorithms import ALGORITHMS
 from wmr_cosim.orchestrator.results import read_results_csv
 
 FIGURES = ["fig7_vector_field.png", "fig8_trajectory.png", "fig9_u1.png", "fig10_u2.png"]
@@ -108,6 +109,12 @@ def test_a_diverging_run_exits_3_with_one_line_and_no_result(paper_run, tmp_path
     assert not (tmp_path / "results.csv").exists() and not (tmp_path / "summary.json").exists()
     failure = json.loads((tmp_path / "failure.json").read_text())
     assert failure["status"] == "failed" and failure["last_time"] == pytest.approx(14.6)
+
+
+def test_the_algorithms_offered_are_those_of_the_table(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        main(["run", "--out", str(tmp_path), "--algorithm", "euler"])
+    assert f"(choose from {', '.join(repr(name) for name in ALGORITHMS)})" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("args, message", [

@@ -251,8 +251,8 @@ def test_two_executions_in_one_process_do_not_interfere(paper_ssp, tmp_path):
                 e.setup()
                 e.initialize()
             for k in range(0, 200, 10):
-                ea._gauss_seidel(k, k + 10)
-                eb._gauss_seidel(k, k + 10)
+                ea.advance(k, k + 10)
+                eb.advance(k, k + 10)
         finally:
             ea.close()
             eb.close()

@@ -9,6 +9,7 @@ from fmpy.ssp.ssd import read_ssd
 from lxml import etree
 
 from wmr_cosim.core.errors import UserError
+from wmr_cosim.orchestrator.algorithms import ALGORITHMS
 from wmr_cosim.ssp.common import NAMESPACES
 from wmr_cosim.ssp.model import (MASTER_ANNOTATION, OSP_ANNOTATION, Component, Connection, Connector,
                                  MasterSettings, ParameterValue, SystemStructure)
@@ -107,6 +108,14 @@ def test_non_finite_reals_round_trip(tmp_path):
     (tmp_path / "SystemStructure.ssd").write_bytes(ssd_bytes(structure))
     values = [e.value for e in read_structure(tmp_path).component("c").parameter_sets[0][1]]
     assert values[:2] == [math.inf, -math.inf] and math.isnan(values[2])
+
+
+@pytest.mark.parametrize("name", list(ALGORITHMS))
+def test_every_algorithm_of_the_table_is_written_and_read_back(tmp_path, name):
+    structure = small_structure()
+    structure.master.algorithm = name
+    write_ssp(structure, tmp_path / "one.ssp", RESOURCES)
+    assert read_structure(tmp_path / "one.ssp").master.algorithm == name
 
 
 def test_later_binding_overrides_earlier(archive):

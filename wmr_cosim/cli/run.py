@@ -9,6 +9,7 @@ from ..archive import parse_limits
 from ..core.errors import SimulationError
 from ..fileio import ensure_output_dir
 from ..numerals import finite_number
+from ..orchestrator.algorithms import ALGORITHMS, DEFAULT_ALGORITHM
 
 __all__ = ["add_commands"]
 
@@ -29,8 +30,9 @@ def add_commands(subparsers):
     p.add_argument("--stop-time", type=finite_number, metavar="T", help="stop time in s (default: the SSP's DefaultExperiment)")
     p.add_argument("--step", type=finite_number, metavar="H", help="communication step in s (default: the SSP's master "
                    "annotation, else the sampling period h of the sampled elements)")
-    p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"),
-                   help="master algorithm (default: the SSP's, else gauss-seidel)")
+    p.add_argument("--algorithm", choices=tuple(ALGORITHMS),
+                   help="master algorithm: " + "; ".join(f"{name}, {a.description}" for name, a in ALGORITHMS.items())
+                   + f" (default: the SSP's, else {DEFAULT_ALGORITHM})")
     p.add_argument("--order", metavar="E1,E2,...", help="Gauss-Seidel stepping order, every element once "
                    "(default: derived from the connections: planner, controllers, then plant)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="ELEMENT.PARAMETER=VALUE",
@@ -114,7 +116,7 @@ def _run(args, stop):
         steps = round((settings.stop_time - settings.start_time) / settings.step_size)
         how = "in process (core math, no FMUs)" if args.in_process else settings.algorithm
         say(f"{ssp}: {len(system.elements)} elements, {steps} steps of {settings.step_size:g} s, {how}"
-            + (f", order {' '.join(settings.order)}" if settings.algorithm == "gauss-seidel" else ""))
+            + (f", order {' '.join(settings.order)}" if ALGORITHMS[settings.algorithm].ordered else ""))
 
     progress = _Progress(enabled=not quiet and sys.stderr.isatty())
     try:

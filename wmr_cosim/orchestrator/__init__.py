@@ -1,7 +1,7 @@
 """The orchestrator: SSP systems of FMUs co-simulated on fmpy.
 
 * :mod:`.system` joins an SSP structure with its FMUs and checks wiring and parameters;
-* :mod:`.master` is the fixed-step master (Gauss-Seidel, Jacobi);
+* :mod:`.master` is the fixed-step master, :mod:`.algorithms` its algorithms by name (Gauss-Seidel, Jacobi);
 * :mod:`.simulate` resolves the settings and runs an SSP: :func:`simulate_ssp`;
 * :mod:`.results` writes what a run produced (its figures: :mod:`wmr_cosim.figures.run`);
 * :mod:`.in_process` runs the loop of Fig. 3 from the core math, the reference.
@@ -13,6 +13,13 @@ From Python::
     x = result.signal("plant.x")
 """
 
-from .simulate import simulate_ssp
-
 __all__ = ["simulate_ssp"]
+
+
+def __getattr__(name):
+    # simulate_ssp on first use: the table of algorithms (.algorithms) is importable without fmpy.
+    if name == "simulate_ssp":
+        from .simulate import simulate_ssp
+
+        return simulate_ssp
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

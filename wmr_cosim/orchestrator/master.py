@@ -1,4 +1,5 @@
-"""The master: fixed-step co-simulation of a loaded system, Gauss-Seidel or Jacobi.
+"""The master: fixed-step co-simulation of a loaded system, with one of the algorithms of
+:data:`~wmr_cosim.orchestrator.algorithms.ALGORITHMS` (Gauss-Seidel, Jacobi).
 
 Call order (as in libcosim's execution): :meth:`Execution.setup` instantiates every
 FMU; :meth:`Execution.initialize` sets the parameters, propagates the outputs known
@@ -6,18 +7,14 @@ in initialization mode to the inputs they feed, and leaves initialization mode;
 :meth:`Execution.run` steps to the stop time; :meth:`Execution.close` frees the FMUs.
 
 The stepping loop works on one flat array of all Real outputs (``values``).  For
-every element three plans are prepared once, one per phase of a macro step: its
-:class:`Inputs` (value references, input buffer, the positions its inputs take from
-``values``), its :class:`Step` and its :class:`Outputs` (value references and a pointer
-to its slice of ``values``).  A macro step is then, per element, one ``fmi2SetReal``,
+every element three plans are prepared once, one per phase of a macro step
+(:mod:`.algorithms`): its ``Inputs`` (value references, input buffer, the positions its
+inputs take from ``values``), its ``Step`` and its ``Outputs`` (value references and a
+pointer to its slice of ``values``).  A macro step is then, per element, one ``fmi2SetReal``,
 one ``fmi2DoStep`` and one ``fmi2GetReal`` that writes straight into ``values``, and
 one copy of ``values`` into the preallocated result array.  Nothing is allocated and
-nothing looked up by name.
-
-* Gauss-Seidel: elements step in order; each reads its inputs just before it steps,
-  so it sees the outputs its predecessors produced in this macro step.
-* Jacobi: every element reads its inputs before any steps, i.e. from the previous
-  macro step.
+nothing looked up by name.  What each algorithm does in a macro step is said where
+its loop is, in :data:`~wmr_cosim.orchestrator.algorithms.ALGORITHMS`.
 
 Every ``check_interval`` steps (and on any failure) the new results are scanned: a
 non-finite signal, or one beyond ``bound`` in magnitude, stops the run with an error
@@ -29,52 +26,19 @@ import math
 import signal
 import time as _time
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
 from ..core.errors import SimulationError, UserError
+from .algorithms import ALGORITHMS, Inputs, LoopState, Outputs, Plans, Step, Stopped
 from .interrupt import RunInterrupted
 from .slave import FMI_FATAL, FMI_WARNING, FmiCallFailed, FmiLog, FmuSlave
 
-__all__ = ["ALGORITHMS", "Execution", "RunResult", "DEFAULT_BOUND", "STEP_TOLERANCE"]
+__all__ = ["Execution", "RunResult", "DEFAULT_BOUND", "STEP_TOLERANCE"]
 
-ALGORITHMS = ("gauss-seidel", "jacobi")
 DEFAULT_BOUND = 1e6
 STEP_TOLERANCE = 1e-9  # relative, for whole numbers of steps and sampling periods
 MAX_RESULT_BYTES = 8 * 2**30  # the result array of one run is kept in memory
-
-
-class Inputs(NamedTuple):
-    """How one element's connected inputs are set: ``buf[i] = values[j]`` for ``(i, j)`` in ``gather``, then
-    ``set_real(comp, vr, n, buf)``."""
-
-    set_real: object
-    comp: object
-    vr: object
-    n: int
-    buf: object
-    gather: tuple
-    slave: FmuSlave
-
-
-class Step(NamedTuple):
-    """How one element steps: ``do_step(comp, t, h, 1)``."""
-
-    do_step: object
-    comp: object
-    slave: FmuSlave
-
-
-class Outputs(NamedTuple):
-    """How one element's outputs reach ``values``: ``get_real(comp, vr, n, ptr)``, ``ptr`` its slice of ``values``."""
-
-    get_real: object
-    comp: object
-    vr: object
-    n: int
-    ptr: object
-    slave: FmuSlave
 
 
 @dataclass
@@ -109,7 +73,8 @@ class Execution:
     ----------
     system : LoadedSystem
     step_size, start_time, stop_time : float
-    algorithm : {'gauss-seidel', 'jacobi'}
+    algorithm : str
+        A name in :data:`~wmr_cosim.orchestrator.algorithms.ALGORITHMS`.
     order : list of str
         Stepping order (Gauss-Seidel); every element exactly once.
     bound : float
@@ -209,12 +174,8 @@ class Execution:
             inputs.append(Inputs(slave.fmi2SetReal, comp, in_vr, n_in, in_buf, gather, slave))
             steps.append(Step(slave.fmi2DoStep, comp, slave))
             outputs.append(Outputs(slave.fmi2GetReal, comp, out_vr, n_out, out_ptr, slave))
-        #: Per element, in order: its inputs (n = 0 if it has no connected input), its step, its outputs.
-        self._elements = tuple(zip(inputs, steps, outputs))
-        #: Each phase over all elements; only the elements with connected inputs set any.
-        self._inputs = tuple(i for i in inputs if i.n)
-        self._steps = tuple(steps)
-        self._outputs = tuple(outputs)
+        self._plans = Plans(elements=tuple(zip(inputs, steps, outputs)), inputs=tuple(i for i in inputs if i.n),
+                            steps=tuple(steps), outputs=tuple(outputs))
 
     def initialize(self):
         """Parameters, initial values through the connections, then leave initialization mode."""
@@ -225,15 +186,15 @@ class Execution:
                 self._guard(slave.set_values, dict(e.parameters))
         # Outputs known in initialization mode (e.g. the plant's initial state) reach their inputs,
         # in stepping order, so that an element reads what its predecessors show.
-        for outputs in self._outputs:
+        for outputs in self._plans.outputs:
             self._read_outputs(outputs)
-        for inputs, _, outputs in self._elements:
+        for inputs, _, outputs in self._plans.elements:
             self._write_inputs(inputs)
             self._read_outputs(outputs)
         for name in self.order:
             slave = self.slaves[name]
             self._guard(slave.call, "fmi2ExitInitializationMode", slave.fmu.exitInitializationMode, user_error=True)
-        for outputs in self._outputs:
+        for outputs in self._plans.outputs:
             self._read_outputs(outputs)
         self.data[0] = np.ctypeslib.as_array(self.values)[: len(self.columns)]
         self.parameters = self._parameters()
@@ -263,14 +224,13 @@ class Execution:
 
     def run(self, progress=None):
         """Step to the stop time; ``progress(n)`` is called with the number of steps done."""
-        loop = self._gauss_seidel if self.algorithm == "gauss-seidel" else self._jacobi
         t_wall = _time.perf_counter()
         k = 0
         while k < self.n_steps:
             k_end = min(self.n_steps, k + self.check_interval)
             try:
-                loop(k, k_end)
-            except _Stopped as stopped:
+                self.advance(k, k_end)
+            except Stopped as stopped:
                 raise self.interrupted(stopped.steps + 1) from None
             except _StepFailed as failure:
                 # Keep what this macro step produced before the failure: its cause may be among it.
@@ -301,60 +261,15 @@ class Execution:
             return RunInterrupted(signum)
         return RunInterrupted(signum, float(self.times[rows - 1]), self.result(rows))
 
-    def _loop_locals(self):
-        """What a stepping loop keeps in local variables: values, t0, h, the row copy, the checks."""
+    def advance(self, k0, k1):
+        """Macro steps ``k0`` to ``k1 - 1`` with the run's algorithm (:meth:`run` makes them all, with the checks)."""
+        ALGORITHMS[self.algorithm].loop(self._plans, self._loop_state(), k0, k1)
+
+    def _loop_state(self):
         row = ctypes.sizeof(ctypes.c_double) * len(self.columns)
         stopped = self.stop.is_set if self.stop is not None else _never
-        return (self.values, self.start_time, self.step_size, ctypes.memmove, row,
-                ctypes.addressof(self.values), self.data.ctypes.data, self._check, stopped)
-
-    def _gauss_seidel(self, k0, k1):
-        values, t0, h, memmove, row, src, dst, check, stopped = self._loop_locals()
-        elements = self._elements
-        for k in range(k0, k1):
-            t = t0 + k * h
-            # One element's three plans share its comp and slave: they are read from its Step.
-            for (set_real, _, in_vr, n_in, buf, gather, _), (do_step, comp, slave), (get_real, _, out_vr, n_out, ptr, _) \
-                    in elements:
-                if n_in:
-                    for i, j in gather:
-                        buf[i] = values[j]
-                    status = set_real(comp, in_vr, n_in, buf)
-                    if status:
-                        check(k, slave, "fmi2SetReal", status)
-                status = do_step(comp, t, h, 1)
-                if status:
-                    check(k, slave, "fmi2DoStep", status)
-                status = get_real(comp, out_vr, n_out, ptr)
-                if status:
-                    check(k, slave, "fmi2GetReal", status)
-            memmove(dst + (k + 1) * row, src, row)
-            if stopped():
-                raise _Stopped(k + 1)
-
-    def _jacobi(self, k0, k1):
-        values, t0, h, memmove, row, src, dst, check, stopped = self._loop_locals()
-        all_inputs, steps, all_outputs = self._inputs, self._steps, self._outputs
-        for k in range(k0, k1):
-            t = t0 + k * h
-            # Every element reads its inputs before any element steps: the previous step's outputs.
-            for set_real, comp, vr, n, buf, gather, slave in all_inputs:
-                for i, j in gather:
-                    buf[i] = values[j]
-                status = set_real(comp, vr, n, buf)
-                if status:
-                    check(k, slave, "fmi2SetReal", status)
-            for do_step, comp, slave in steps:
-                status = do_step(comp, t, h, 1)
-                if status:
-                    check(k, slave, "fmi2DoStep", status)
-            for get_real, comp, vr, n, ptr, slave in all_outputs:
-                status = get_real(comp, vr, n, ptr)
-                if status:
-                    check(k, slave, "fmi2GetReal", status)
-            memmove(dst + (k + 1) * row, src, row)
-            if stopped():
-                raise _Stopped(k + 1)
+        return LoopState(self.values, self.start_time, self.step_size, ctypes.memmove, row,
+                         ctypes.addressof(self.values), self.data.ctypes.data, self._check, stopped)
 
     @staticmethod
     def _check(k, slave, call, status):
@@ -424,13 +339,6 @@ class Execution:
 
 def _never():
     return False
-
-
-class _Stopped(Exception):
-    """A stop request was seen after ``steps`` macro steps."""
-
-    def __init__(self, steps):
-        self.steps = steps
 
 
 class _StepFailed(Exception):

@@ -7,7 +7,8 @@ from dataclasses import dataclass
 from ..core.errors import UserError
 from ..ssp.read import open_ssp
 from .interrupt import StopSignals, deferring
-from .master import ALGORITHMS, DEFAULT_BOUND, Execution
+from .algorithms import ALGORITHMS, DEFAULT_ALGORITHM
+from .master import DEFAULT_BOUND, Execution
 from .system import derive_order, load_system
 
 __all__ = ["RunSettings", "resolve_settings", "simulate_ssp"]
@@ -45,7 +46,7 @@ def resolve_settings(system, stop_time=None, step_size=None, algorithm=None, ord
     if not round((stop - start) / step) >= 1:
         raise UserError(f"stop time {stop:g} s is less than one step of {step:g} s after the start time {start:g} s: "
                         "nothing to simulate")
-    algorithm = algorithm or structure.master.algorithm or "gauss-seidel"
+    algorithm = algorithm or structure.master.algorithm or DEFAULT_ALGORITHM
     if algorithm not in ALGORITHMS:
         raise UserError(f"unknown algorithm '{algorithm}': use one of {', '.join(ALGORITHMS)}")
     if order is None:
@@ -62,7 +63,8 @@ def simulate_ssp(ssp, stop_time=None, step_size=None, algorithm=None, order=None
     ssp : path
     stop_time, step_size : float, optional
         Default: the SSP's DefaultExperiment and master annotation.
-    algorithm : {'gauss-seidel', 'jacobi'}, optional
+    algorithm : str, optional
+        A name in :data:`~.algorithms.ALGORITHMS`; default the SSP's, else :data:`~.algorithms.DEFAULT_ALGORITHM`.
     order : list of str, optional
         Gauss-Seidel stepping order; default derived from the connections.
     overrides : sequence of str

@@ -18,7 +18,6 @@ __all__ = [
     "FMU_TYPE",
     "PARAMETER_SET_TYPE",
     "SSP_VERSION",
-    "ALGORITHMS",
     "NAMESPACES",
     "MASTER_TAG",
     "BASE_UNITS",
@@ -34,7 +33,6 @@ SSD_NAME = "SystemStructure.ssd"  # the default SSD of an SSP archive
 FMU_TYPE = "application/x-fmu-sharedlibrary"
 PARAMETER_SET_TYPE = "application/x-ssp-parameter-set"
 SSP_VERSION = "1.0"
-ALGORITHMS = ("gauss-seidel", "jacobi")
 NAMESPACES = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
     "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",

@@ -89,7 +89,7 @@ class MasterSettings:
     """The orchestrator's settings carried in the ``org.wmr-cosim.master`` annotation (all optional)."""
 
     step_size: Optional[float] = None
-    algorithm: Optional[str] = None  # 'gauss-seidel' or 'jacobi'
+    algorithm: Optional[str] = None  # a name in wmr_cosim.orchestrator.algorithms.ALGORITHMS
     order: Optional[list] = None  # element names, for Gauss-Seidel
 
 

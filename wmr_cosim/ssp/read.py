@@ -16,9 +16,9 @@ from lxml import etree
 
 from ..archive import ZipArchive, require_regular_file
 from ..core.errors import ParameterError, UserError, require_positive
+from ..orchestrator.algorithms import ALGORITHMS
 from . import schema
 from .common import (
-    ALGORITHMS,
     BASE_UNITS,
     FMU_TYPE,
     MASTER_TAG,

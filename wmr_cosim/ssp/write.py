@@ -21,8 +21,8 @@ from lxml import etree
 from .. import __version__
 from ..core.errors import UserError
 from ..fileio import atomic_write
+from ..orchestrator.algorithms import ALGORITHMS
 from .common import (
-    ALGORITHMS,
     BASE_UNITS,
     FMU_TYPE,
     MASTER_TAG,
