@@ -11,6 +11,7 @@ import re
 import textwrap
 
 from . import add_command
+from ..core import paper_case
 from ..core.errors import UserError
 from ..numerals import finite_number, parse_integer
 
@@ -124,10 +125,12 @@ def _add_tune(subparsers):
             help="sampling period, in s, 1e-9 <= H < 2 T_c = 2 B T (step 5)")
     _option(p, "--b-e", _real, _GAIN, required=True, metavar="BE",
             help=f"scale B_e of the input e of the fuzzy block, {_GAIN}, in the unit of e (step 7)")
-    _option(p, "--m", _real, _MNP, default=0.8, metavar="M",
-            help="singleton position m, 1e-6 <= m < n < p < 2 (default 0.8, as in section IV)")
-    _option(p, "--n", _real, _MNP, default=1.2, metavar="N", help="singleton position n (default 1.2)")
-    _option(p, "--p", _real, _MNP, default=1.4, metavar="P", help="singleton position p (default 1.4)")
+    _option(p, "--m", _real, _MNP, default=paper_case.M, metavar="M",
+            help=f"singleton position m, 1e-6 <= m < n < p < 2 (default {paper_case.M:g}, as in section IV)")
+    _option(p, "--n", _real, _MNP, default=paper_case.N, metavar="N",
+            help=f"singleton position n (default {paper_case.N:g})")
+    _option(p, "--p", _real, _MNP, default=paper_case.P, metavar="P",
+            help=f"singleton position p (default {paper_case.P:g})")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (keys k_c, T_c, K_P, K_I, lambda, B_de, B_du, singletons) "
                         "instead of the table")
@@ -192,11 +195,11 @@ def _design(args):
     csv_path, png_path = write_design(args.out, diagrams)
     print(f"beta from {betas[0]:g} to {betas[-1]:g}, {len(betas)} points, reference filter {args.filter}, "
           f"band +-{100 * args.band:g} %")
-    if betas[0] <= 4.0 <= betas[-1]:
+    if betas[0] <= paper_case.BETA <= betas[-1]:  # the paper's beta
         from ..design.fig5 import performance_indices
 
-        q = performance_indices(4.0, args.filter, args.band)
-        print(f"at beta = 4: overshoot {q.overshoot_pct:.2f} %, t_s/T_sigma {q.settling_time:.3f}, "
+        q = performance_indices(paper_case.BETA, args.filter, args.band)
+        print(f"at beta = {paper_case.BETA:g}: overshoot {q.overshoot_pct:.2f} %, t_s/T_sigma {q.settling_time:.3f}, "
               f"t_1/T_sigma {q.first_settling_time:.3f}, phase margin {q.phase_margin_deg:.2f} deg")
     print(f"wrote {csv_path}")
     print(f"wrote {png_path}")
@@ -224,14 +227,15 @@ def _add_sensitivity(subparsers):
                    help="the plant parameter alpha of the sensitivity functions")
     p.add_argument("--input", choices=("reference", "disturbance"), required=True, action="given",
                    help="unit step of the reference r (d = 0) or of the disturbance d (r = 0)")
-    _option(p, "--beta", _real, "1 < beta < 20", default=4.0, metavar="B",
-            help="ESO design parameter, 1 < B < 20 (default 4)")
-    _option(p, "--t-sigma", _real, _TIME, default=1.0, metavar="T",
-            help=f"nominal plant time constant T_sigma0, {_TIME} (default 1)")
-    _option(p, "--k-p", _real, _GAIN, default=1.0, metavar="K", help=f"nominal plant gain k_p0, {_GAIN} (default 1)")
+    _option(p, "--beta", _real, "1 < beta < 20", default=paper_case.BETA, metavar="B",
+            help=f"ESO design parameter, 1 < B < 20 (default {paper_case.BETA:g}, the paper's)")
+    _option(p, "--t-sigma", _real, _TIME, default=paper_case.T_SIGMA, metavar="T",
+            help=f"nominal plant time constant T_sigma0, {_TIME} (default {paper_case.T_SIGMA:g})")
+    _option(p, "--k-p", _real, _GAIN, default=paper_case.K_P, metavar="K",
+            help=f"nominal plant gain k_p0, {_GAIN} (default {paper_case.K_P:g})")
     _option(p, "--stop-time", _real, "from 1e-06 to 1e+06 times T_c = beta T_sigma", default=None, metavar="S",
-            help="end of the response, in s, from 1e-6 to 1e6 times B T (default 10 B T, i.e. 40 s for the "
-                 "defaults)")
+            help="end of the response, in s, from 1e-6 to 1e6 times B T (default 10 B T, i.e. "
+                 f"{10 * paper_case.BETA * paper_case.T_SIGMA:g} s for the defaults)")
     _option(p, "--points", _integer, "2..1000000", default=2001, metavar="N",
             help="number of time points from 0 to the stop time, 2..1000000 (default 2001)")
     _option(p, "--delta", _real, "> -1", default=None, metavar="D",

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
+from ..core import paper_case
 from ..core.errors import require_positive
 from .guard import (GAIN_RANGE, TIME_RANGE, DesignParameterError, number, require_count, require_finite_results,
                     require_number, require_range)
@@ -83,9 +84,9 @@ class NominalLoop:
         Nominal plant gain, 1e-12 to 1e12 (:data:`~.guard.GAIN_RANGE`).
     """
 
-    beta: float = 4.0
-    T_sigma0: float = 1.0
-    k_p0: float = 1.0
+    beta: float = paper_case.BETA
+    T_sigma0: float = paper_case.T_SIGMA
+    k_p0: float = paper_case.K_P
 
     def __post_init__(self):
         object.__setattr__(self, "beta", require_design_beta(self.beta))

@@ -9,16 +9,15 @@ K_I, lambda; (19) gives B_de, B_du from B_e; the output singletons are placed at
 
 from dataclasses import dataclass
 
+from ..core import paper_case
 from ..core.eso_tuning import PIFCTuning, pifc_tuning
 from ..core.fuzzy import OUTPUT_TERMS, FuzzyBlockParameters
 from .guard import (GAIN_RANGE, TIME_RANGE, DesignParameterError, extreme_values, number, require_finite_results,
                     require_number, require_range)
 from .loops import require_design_beta
 
-__all__ = ["PAPER_M", "PAPER_N", "PAPER_P", "SINGLETON_MIN", "DevelopmentSteps", "require_sampling_period",
-           "require_singleton_positions", "development_steps"]
-
-PAPER_M, PAPER_N, PAPER_P = 0.8, 1.2, 1.4  # section IV
+__all__ = ["SINGLETON_MIN", "DevelopmentSteps", "require_sampling_period", "require_singleton_positions",
+           "development_steps"]
 
 # (key of as_dict and label, attribute of PIFCTuning, unit) in the order of the steps.
 _ROWS = (
@@ -112,7 +111,7 @@ def require_singleton_positions(m, n, p):
     return m, n, p
 
 
-def development_steps(beta, T_sigma, k_p, h, B_e, m=PAPER_M, n=PAPER_N, p=PAPER_P):
+def development_steps(beta, T_sigma, k_p, h, B_e, m=paper_case.M, n=paper_case.N, p=paper_case.P):
     """Run steps 3, 6 and 7 for one PI-FC: return a :class:`DevelopmentSteps`.
 
     Parameters
@@ -128,7 +127,8 @@ def development_steps(beta, T_sigma, k_p, h, B_e, m=PAPER_M, n=PAPER_N, p=PAPER_
     B_e : float
         Scale of the input e of the fuzzy block, 1e-12 to 1e12 (unit of e).
     m, n, p : float
-        Singleton positions, 1e-6 <= m < n < p < 2; defaults 0.8, 1.2, 1.4 as in section IV.
+        Singleton positions, 1e-6 <= m < n < p < 2; default those of section IV
+        (:data:`wmr_cosim.core.paper_case.M`, ``N``, ``P``).
 
     Within these ranges every result is a finite, non-zero double.
 
