@@ -118,6 +118,7 @@ class Execution:
         self.stop_time = float(stop_time)
         self.n_steps = int(n_steps)
         self.algorithm = algorithm
+        self._loop = ALGORITHMS[algorithm].loop
         self.order = list(order)
         self.bound = float(bound)
         self.check_interval = max(1, int(check_interval))
@@ -176,6 +177,10 @@ class Execution:
             outputs.append(Outputs(slave.fmi2GetReal, comp, out_vr, n_out, out_ptr, slave))
         self._plans = Plans(elements=tuple(zip(inputs, steps, outputs)), inputs=tuple(i for i in inputs if i.n),
                             steps=tuple(steps), outputs=tuple(outputs))
+        row = ctypes.sizeof(ctypes.c_double) * len(self.columns)
+        stopped = self.stop.is_set if self.stop is not None else _never
+        self._loop_state = LoopState(self.values, self.start_time, self.step_size, ctypes.memmove, row,
+                                     ctypes.addressof(self.values), self.data.ctypes.data, self._check, stopped)
 
     def initialize(self):
         """Parameters, initial values through the connections, then leave initialization mode."""
@@ -263,13 +268,7 @@ class Execution:
 
     def advance(self, k0, k1):
         """Macro steps ``k0`` to ``k1 - 1`` with the run's algorithm (:meth:`run` makes them all, with the checks)."""
-        ALGORITHMS[self.algorithm].loop(self._plans, self._loop_state(), k0, k1)
-
-    def _loop_state(self):
-        row = ctypes.sizeof(ctypes.c_double) * len(self.columns)
-        stopped = self.stop.is_set if self.stop is not None else _never
-        return LoopState(self.values, self.start_time, self.step_size, ctypes.memmove, row,
-                         ctypes.addressof(self.values), self.data.ctypes.data, self._check, stopped)
+        self._loop(self._plans, self._loop_state, k0, k1)
 
     @staticmethod
     def _check(k, slave, call, status):
