@@ -48,7 +48,7 @@ def test_model_description_is_complete(fmu_dir, name):
     assert all(u.dependencies == [] for u in md.outputs)  # no direct feed-through
     calculated = {v for v in md.modelVariables if v.causality == "calculatedParameter"}
     assert {u.variable for u in md.initialUnknowns} == set(outputs) | calculated
-    assert md.coSimulation.canHandleVariableCommunicationStepSize == (name in ("plant", "disturbance"))
+    assert md.coSimulation.canHandleVariableCommunicationStepSize == (not COMPONENTS[name].sampled)
     with zipfile.ZipFile(fmu_path(fmu_dir, name)) as z:
         assert "documentation/index.html" in z.namelist()
 

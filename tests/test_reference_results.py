@@ -58,7 +58,7 @@ def largest_difference(result, reference):
 def test_every_fmu_has_its_reference_files(references):
     names = sorted(p.name for p in references.iterdir())
     expected = sorted(f"{COMPONENTS[n].model_name}{s}" for n in NAMES for s in SUFFIXES
-                      if not (n == "disturbance" and s == "_in.csv"))  # the disturbance has no inputs
+                      if COMPONENTS[n].inputs or s != "_in.csv")  # sources (disturbance, pedestrians): no inputs
     assert names == expected
 
 
@@ -100,10 +100,16 @@ def test_fmu_reproduces_its_reference(fmu_dir, references, host, name):
 
 
 def test_references_exercise_the_models(references):
-    """Every output moves, and the PI-FC's error passes B_e (the fuzzy block saturates)."""
+    """Every output moves (but for people beyond n_people, standing at (0, 0) by declaration), and the
+    PI-FC's error passes B_e (the fuzzy block saturates)."""
+    walking = COMPONENTS["pedestrians"].parameter_defaults()["n_people"]
+    idle = {f"p{i}_{q}" for i in range(walking + 1, 9) for q in ("x", "y", "vx", "vy")}
     for file in references.glob("*_ref.csv"):
         reference = read_csv(str(file))
         for name in reference.dtype.names[1:]:
+            if file.name == "wmr_pedestrians_ref.csv" and name in idle:
+                assert np.ptp(reference[name]) == 0 and reference[name][0] == 0, name
+                continue
             assert np.ptp(reference[name]) > 0, (file.name, name)
     pifc = read_csv(str(references / "wmr_pifc_ref.csv"))
     assert np.abs(pifc["e"]).max() > 0.3 * 2  # B_e = 0.3 (C-1)
@@ -133,7 +139,8 @@ def test_a_changed_parameter_is_seen(fmu_dir, references, host):
 
 def test_files_are_rewritten_only_when_their_content_changes(references, tmp_path):
     first = write_reference_results(tmp_path)
-    assert all(r.built for r in first) and len(first) == 11
+    with_inputs = sum(1 for c in COMPONENTS.values() if c.inputs)
+    assert all(r.built for r in first) and len(first) == 2 * len(COMPONENTS) + with_inputs
     assert not any(r.built for r in write_reference_results(tmp_path))
     (tmp_path / "wmr_plant_ref.csv").write_text("stale\n")
     again = write_reference_results(tmp_path)

@@ -47,7 +47,7 @@ def velocity_ssp(fmu_dir, tmp_path_factory):
 
 
 def test_the_registry_lists_each_component_once_by_its_folder():
-    assert NAMES == ("plant", "pifc", "planner", "disturbance")
+    assert NAMES == ("plant", "pifc", "planner", "disturbance", "is_positioning", "pedestrians")
     root = Path(wmr_cosim.__file__).parent / "components"
     assert sorted(p.parent.name for p in root.glob("*_fmu/component.py")) == sorted(f"{n}_fmu" for n in NAMES)
     for name, component in COMPONENTS.items():
@@ -57,7 +57,7 @@ def test_the_registry_lists_each_component_once_by_its_folder():
 
 def test_an_unknown_model_is_refused_by_name():
     with pytest.raises(UserError, match=r"--in-process: element x: model 'other' is not a component of wmr-cosim "
-                                         r"\(known: wmr_disturbance, wmr_pifc, wmr_planner, wmr_plant\)"):
+                                         r"\(known: wmr_disturbance, wmr_is_positioning, wmr_pedestrians, wmr_pifc, wmr_planner, wmr_plant\)"):
         component_of_model("other", "--in-process: element x")
 
 
@@ -171,9 +171,8 @@ def test_a_new_component_is_one_folder_and_one_line(tmp_path):
     (folder / "reference.py").write_text(textwrap.dedent(GAIN_REFERENCE))
     registry = root / "wmr_cosim" / "components" / "registry.py"
     text = registry.read_text()
-    line = 'NAMES = ("plant", "pifc", "planner", "disturbance")'
-    assert line in text, "the list of components is no longer where this test adds one"
-    registry.write_text(text.replace(line, 'NAMES = ("plant", "pifc", "planner", "disturbance", "gain")'))
+    line = next(line for line in text.splitlines() if line.startswith("NAMES = ("))
+    registry.write_text(text.replace(line, line[:-1] + ', "gain")'))
     out = tmp_path / "fmus"
     run = subprocess.run([sys.executable, "-c", MAKE, str(out), str(root)], cwd=root, capture_output=True,
                          text=True, env={**os.environ, "PYTHONPATH": str(root)}, timeout=120)

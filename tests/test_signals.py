@@ -26,6 +26,18 @@ def paper_ssp(fmu_dir):
     return write_paper_case(fmu_dir).path
 
 
+def _wait_for_cpu(pid, seconds, timeout=60.0):
+    """Until the process has used ``seconds`` of CPU time (however loaded the machine is)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    wait = threading.Event()
+    for _ in range(int(timeout / 0.02)):
+        fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+        if (int(fields[11]) + int(fields[12])) / tick >= seconds:  # utime + stime
+            return
+        wait.wait(0.02)
+    raise AssertionError(f"process {pid} used less than {seconds} s of CPU in {timeout} s")
+
+
 @pytest.mark.parametrize("signum, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143), (signal.SIGHUP, 129)])
 def test_a_signal_stops_the_run_and_keeps_what_it_computed(paper_ssp, tmp_path, signum, status):
     out, tmp = tmp_path / "out", tmp_path / "tmp"
@@ -39,7 +51,7 @@ def test_a_signal_stops_the_run_and_keeps_what_it_computed(paper_ssp, tmp_path, 
     try:
         assert "1000000 steps" in process.stdout.readline()  # printed once the FMUs are unpacked and checked
         assert any(tmp.glob("wmr_ssp_*")) and any(tmp.glob("wmr_cosim_fmus_*/*"))
-        threading.Event().wait(0.3)  # instantiation takes about 0.15 s, then it steps
+        _wait_for_cpu(process.pid, 0.9)  # imports, unpacking and instantiation take about 0.5 s of CPU, then it steps
         process.send_signal(signum)
         _, err = process.communicate(timeout=30)
     finally:

@@ -164,11 +164,12 @@ def test_build_command_writes_the_ssp_then_keeps_it(cli_build):
     """The session's build (tests/conftest.py): two runs of the command on a folder that did not exist."""
     folder, lines = cli_build.folder, cli_build.first.lines
     assert cli_build.first.status == 0
-    assert sum(line.endswith((".fmu", ".ssp")) for line in lines) == 5
-    assert lines[-1] == f"wrote {folder / 'paper_case.ssp'}"
+    assert sum(line.endswith(".fmu") for line in lines) == len(COMPONENTS)
+    assert lines[-2:] == [f"wrote {folder / 'paper_case.ssp'}", f"wrote {folder / 'intelligent_space.ssp'}"]
     assert read_structure(folder / "paper_case.ssp") == paper_case_structure()
     assert cli_build.second.status == 0
-    assert cli_build.second.lines[-1] == f"up to date {folder / 'paper_case.ssp'}"
+    assert cli_build.second.lines[-2:] == [f"up to date {folder / 'paper_case.ssp'}",
+                                           f"up to date {folder / 'intelligent_space.ssp'}"]
 
 
 def test_build_help_mentions_the_ssp(capsys):

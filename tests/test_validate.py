@@ -88,7 +88,7 @@ LOADER = {"libpython": "/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0", "python
 def test_every_artefact_build_makes_passes(fmu_dir, paper_ssp, capsys):
     status, out, err = run(capsys, fmu_dir)
     assert [line for line in out if ": OK (" not in line] == [] and (status, err) == (0, [])
-    names = sorted([f"{COMPONENTS[n].model_name}.fmu" for n in COMPONENTS] + ["paper_case.ssp"])
+    names = sorted([f"{COMPONENTS[n].model_name}.fmu" for n in COMPONENTS] + ["paper_case.ssp", "intelligent_space.ssp"])
     assert sorted(line.split(": OK")[0].rsplit("/", 1)[-1] for line in out) == names
 
 
@@ -156,7 +156,7 @@ def test_loader_check_on_fake_fmus(fmu_dir, tmp_path, capsys):
         partial = with_loader(built, tmp_path / f"no_{key}.fmu", config={k: v for k, v in LOADER.items() if k != key})
         assert validate_fmu(partial).problems == [f"{LOADER_CONFIG}: no key '{key}'"]
     status, out, _ = run(capsys, complete, no_config)
-    assert status == 1 and out[0].startswith(f"{complete}: OK (FMI 2.0 co-simulation FMU wmr_planner, 3 inputs")
+    assert status == 1 and out[0].startswith(f"{complete}: OK (FMI 2.0 co-simulation FMU wmr_planner, 35 inputs")
     assert out[1:] == [f"{no_config}: interpreter loader: no {LOADER_CONFIG} (where the loader finds libpython)"]
 
 

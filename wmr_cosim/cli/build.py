@@ -23,12 +23,14 @@ def add_commands(subparsers):
 def build(args):
     from ..components.build import build_all
     from ..components.reference import write_reference_results
+    from ..ssp.intelligent_space import write_intelligent_space
     from ..ssp.paper_case import write_paper_case
 
     out = ensure_output_dir(args.out)
     results = build_all(out, force=args.force)
     results += write_reference_results(out, force=args.force)
     results.append(write_paper_case(out, force=args.force))
+    results.append(write_intelligent_space(out, force=args.force))
     for result in results:
         print(f"{'wrote' if result.built else 'up to date'} {result.path}")
     return 0

@@ -48,6 +48,20 @@ def add_commands(subparsers):
     p.add_argument("--quiet", action="store_true", help="print only errors")
 
 
+def _listing(inputs):
+    """``element.input, ...``; an element's run of more than four as its first and last and how many."""
+    by_element = {}
+    for element, name in inputs:
+        by_element.setdefault(element, []).append(name)
+    parts = []
+    for element, names in by_element.items():
+        if len(names) > 4:
+            parts.append(f"{element}.{names[0]} ... {element}.{names[-1]} ({len(names)} inputs)")
+        else:
+            parts += [f"{element}.{name}" for name in names]
+    return ", ".join(parts)
+
+
 def _paper_case(out, quiet):
     from ..components.build import build_all
     from ..ssp.paper_case import write_paper_case
@@ -110,8 +124,7 @@ def _run(args, stop):
         for w in system.warnings:
             print(f"warning: {w}", file=sys.stderr)
         if system.unconnected and not quiet:
-            print("unconnected inputs (keep their start values): "
-                  + ", ".join(".".join(u) for u in system.unconnected), file=sys.stderr)
+            print(f"unconnected inputs (keep their start values): {_listing(system.unconnected)}", file=sys.stderr)
         steps = round((settings.stop_time - settings.start_time) / settings.step_size)
         how = "in process (core math, no FMUs)" if args.in_process else settings.algorithm
         say(f"{ssp}: {len(system.elements)} elements, {steps} steps of {settings.step_size:g} s, {how}"
@@ -153,5 +166,8 @@ def _run(args, stop):
     if summary["final_distance_to_goal"] is not None:
         say(f"final distance to goal {summary['final_distance_to_goal']:.4f} m, tracking error max "
             f"{summary['max_tracking_error']:.4f} m, rms {summary['rms_tracking_error']:.4f} m")
+    if summary["min_clearance"] is not None:
+        c = summary["min_clearance"]
+        say(f"closest approach {c['distance']:.3f} m, to {c['what']} at t = {c['time']:.1f} s")
     say(f"{summary['steps']} steps in {summary['wall_time_s']:.2f} s ({summary['us_per_step']:.1f} us per macro step)")
     return 0

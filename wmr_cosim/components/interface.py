@@ -146,6 +146,11 @@ class Block:
         return {}
 
     @staticmethod
+    def unused_inputs(values):
+        """The inputs the block does not read with these parameter values (not worth a warning unconnected)."""
+        return ()
+
+    @staticmethod
     def calculated(values):
         """The calculated parameters for these parameter values: name -> value."""
         return {}

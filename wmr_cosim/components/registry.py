@@ -10,7 +10,7 @@ from ..core.errors import UserError
 
 __all__ = ["NAMES", "COMPONENTS", "component_of_model"]
 
-NAMES = ("plant", "pifc", "planner", "disturbance")
+NAMES = ("plant", "pifc", "planner", "disturbance", "is_positioning", "pedestrians")
 
 # name -> its :class:`~.interface.Component`
 COMPONENTS = {name: importlib.import_module(f"{__package__}.{name}_fmu.component").COMPONENT for name in NAMES}

@@ -21,19 +21,6 @@ from .master import RunResult
 __all__ = ["simulate_in_process"]
 
 
-def _start(var):
-    if var.type in ("Integer", "Enumeration"):
-        return int(var.start)
-    return float(var.start)
-
-
-def _values(element):
-    """Start values of the element's FMU, overridden by its bindings and --set."""
-    values = {v.name: _start(v) for v in element.md.modelVariables if v.causality in ("parameter", "input")}
-    values.update(element.parameters)
-    return values
-
-
 class _Plan:
     """One element in the loop: its block, where its inputs come from and where its outputs go."""
 
@@ -50,7 +37,7 @@ def _plans(system):
     plans = []
     for e in system.elements:
         component = component_of_model(e.model_name, f"--in-process: element {e.name}")
-        plans.append(_Plan(e.name, component, _values(e)))
+        plans.append(_Plan(e.name, component, e.values()))
     index, first = {}, 0
     for plan in plans:
         plan.first = first
@@ -64,15 +51,16 @@ def _plans(system):
     return plans, first
 
 
-def _initialize(plans, n_outputs, start_time):
-    """The blocks, made as the FMUs are initialized: outputs the parameters fix reach their inputs first."""
+def _initialize(plans, ordered, n_outputs, start_time):
+    """The blocks, made as the master initializes the FMUs: outputs the parameters fix reach their inputs
+    first; then, in stepping order, each block is made from the inputs the blocks before it show."""
     row = [0.0] * n_outputs
     for plan in plans:
         parameters = {n: plan.values[n] for n in plan.component.names("parameter")}
         shown = plan.component.block.preview(parameters)
         for k, output in enumerate(plan.component.outputs):
             row[plan.first + k] = shown.get(output, 0.0)
-    for plan in plans:
+    for plan in ordered:
         for name, source in zip(plan.component.inputs, plan.sources):
             if source is not None:
                 plan.values[name] = row[source]
@@ -80,7 +68,6 @@ def _initialize(plans, n_outputs, start_time):
             plan.block = plan.component.block(plan.values, start_time)
         except UserError as e:  # the core refuses a parameter value, by name
             raise UserError(f"{plan.name}: {e}") from None
-    for plan in plans:
         row[plan.first:plan.first + len(plan.component.outputs)] = plan.block.outputs()
     return row
 
@@ -104,7 +91,7 @@ def simulate_in_process(system, step_size, start_time, stop_time, algorithm, ord
     plans, n_outputs = _plans(system)
     by_name = {plan.name: plan for plan in plans}
     ordered = [by_name[name] for name in order]
-    row = _initialize(plans, n_outputs, start_time)
+    row = _initialize(plans, ordered, n_outputs, start_time)
     _check_steps(plans, step_size)
     n_steps = int(round((stop_time - start_time) / step_size))
     rows = [tuple(row)]
@@ -123,7 +110,7 @@ def simulate_in_process(system, step_size, start_time, stop_time, algorithm, ord
     columns = [f"{e.name}.{o}" for e in system.elements for o in e.outputs]
     position = {f"{plan.name}.{o}": plan.first + k for plan in plans for k, o in enumerate(plan.component.outputs)}
     data = np.asarray(rows, dtype=float)[:, [position[c] for c in columns]]
-    parameters = {e.name: {k: v for k, v in _values(e).items()
+    parameters = {e.name: {k: v for k, v in e.values().items()
                            if e.variables[k].causality == "parameter"} for e in system.elements}
     return RunResult(
         times=start_time + step_size * np.arange(n_steps + 1), columns=columns, data=data,

@@ -186,10 +186,12 @@ class Execution:
         for step in self._plan:
             self._write_inputs(step)
             self._read_outputs(step)
-        for name in self.order:
-            slave = self.slaves[name]
-            self._guard(slave.call, "fmi2ExitInitializationMode", slave.fmu.exitInitializationMode, user_error=True)
+        # Each element leaves initialization mode in stepping order, its inputs set from what the elements
+        # before it show once they have left it (e.g. a positioning's first estimate reaches the planner).
         for step in self._plan:
+            slave = step[-1]
+            self._write_inputs(step)
+            self._guard(slave.call, "fmi2ExitInitializationMode", slave.fmu.exitInitializationMode, user_error=True)
             self._read_outputs(step)
         self.data[0] = np.ctypeslib.as_array(self.values)[: len(self.columns)]
         self.parameters = self._parameters()

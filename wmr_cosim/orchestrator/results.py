@@ -21,9 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.clearance import Target, min_clearance
 from ..fileio import atomic_write, file_digest, file_set, write_json
 
-__all__ = ["tracking_metrics", "write_results", "write_failure", "read_results_csv", "summary",
+__all__ = ["tracking_metrics", "clearance_targets", "clearance", "write_results", "write_failure", "read_results_csv", "summary",
            "inconsistent_files"]
 
 RESULTS = "results.csv"
@@ -54,6 +55,41 @@ def tracking_metrics(result):
     return metrics
 
 
+def clearance_targets(result):
+    """What the robot must keep clear of in ``result``: the planner's obstacles, the people walking.
+
+    Obstacles ``obstacle <j>`` from the ``wmr_planner`` element's parameters; people ``person <i>``
+    from the outputs of each ``wmr_pedestrians`` element (its first ``n_people``), named
+    ``<element>.person <i>`` when there are several.
+    """
+    targets = []
+    planner = result.element_of_model("wmr_planner")
+    if planner:
+        p = result.parameters[planner]
+        targets += [Target(f"obstacle {j}", float(p[f"obs{j}_x"]), float(p[f"obs{j}_y"]))
+                    for j in range(1, int(p.get("n_obstacles", 0)) + 1)]
+    walkers = [name for name, model in result.models.items() if model == "wmr_pedestrians"]
+    for element in walkers:
+        prefix = f"{element}." if len(walkers) > 1 else ""
+        for i in range(1, int(result.parameters[element].get("n_people", 0)) + 1):
+            if f"{element}.p{i}_x" in result.columns:
+                targets.append(Target(f"{prefix}person {i}", result.signal(f"{element}.p{i}_x"),
+                                      result.signal(f"{element}.p{i}_y")))
+    return targets
+
+
+def clearance(result):
+    """``{"distance": m, "what": name, "time": s}``: the robot's least distance to :func:`clearance_targets`
+    over the run (between samples too), or None without a plant or without targets."""
+    plant = result.element_of_model("wmr_plant")
+    targets = clearance_targets(result)
+    if not plant or not targets or f"{plant}.x" not in result.columns:
+        return None
+    c = min_clearance(list(result.times), list(result.signal(f"{plant}.x")), list(result.signal(f"{plant}.y")),
+                      targets)
+    return {"distance": float(c.distance), "what": c.what, "time": float(c.time)}
+
+
 def summary(result, source, in_process=False):
     """The content of ``summary.json`` for ``result`` (a RunResult)."""
     steps = len(result.times) - 1
@@ -70,6 +106,7 @@ def summary(result, source, in_process=False):
         "wall_time_s": result.wall_time_s,
         "us_per_step": result.wall_time_s / steps * 1e6 if steps else None,
         **tracking_metrics(result),
+        "min_clearance": clearance(result),
         "unconnected_inputs": [".".join(u) for u in result.unconnected],
         "warnings": result.warnings,
         "elements": result.models,

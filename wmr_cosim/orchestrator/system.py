@@ -9,7 +9,8 @@ Loading checks everything that can be checked before any FMU runs:
   two must not differ; "1" is a unit like any other, only a missing unit matches anything);
 * every parameter binding names a variable of the FMU that may be set (a name that
   matches none is ignored, as SSP specifies, with a warning);
-* inputs left unconnected are listed (they keep their start values);
+* inputs left unconnected are listed (they keep their start values), but for those a declared
+  component does not read with its parameters (the planner's person inputs off-line);
 * an FMU of this project declares in its model description the GUID it was built with (its
   build record holds it; its loader refuses ``fmi2Instantiate`` with any other GUID, and
   an FMU without the loader would not notice).
@@ -59,6 +60,25 @@ class Element:
     def variable_step(self):
         return bool(self.md.coSimulation.canHandleVariableCommunicationStepSize)
 
+    def values(self):
+        """Parameter and input values by name: the FMU's start values, overridden by bindings and --set."""
+        values = {v.name: _start(v) for v in self.md.modelVariables if v.causality in SETTABLE}
+        values.update(self.parameters)
+        return values
+
+    def unused_inputs(self):
+        """Inputs the element does not read with its parameters (a declared component says which)."""
+        from ..components.registry import COMPONENTS
+
+        component = next((c for c in COMPONENTS.values() if c.model_name == self.model_name), None)
+        return frozenset(component.block.unused_inputs(self.values())) if component else frozenset()
+
+
+def _start(var):
+    if var.type in ("Integer", "Enumeration", "Boolean"):
+        return int(var.start)
+    return float(var.start)
+
 
 @dataclass(frozen=True)
 class Link:
@@ -76,8 +96,14 @@ class LoadedSystem:
     structure: object
     elements: list
     links: list
-    unconnected: list  # (element, input) pairs with no connection
     warnings: list
+
+    @property
+    def unconnected(self):
+        """(element, input) pairs with no connection that the element reads (with its current parameters)."""
+        fed = {link.target for link in self.links}
+        return [(e.name, i) for e in self.elements for i in e.inputs
+                if (e.name, i) not in fed and i not in e.unused_inputs()]
 
     def element(self, name):
         found = next((e for e in self.elements if e.name == name), None)
@@ -220,9 +246,7 @@ def load_system(package):
     if len(set(names)) != len(names):
         raise UserError(f"element names are not unique: {names}")
     links = _check_wiring(structure, {e.name: e for e in elements})
-    fed = {link.target for link in links}
-    unconnected = [(e.name, i) for e in elements for i in e.inputs if (e.name, i) not in fed]
-    return LoadedSystem(structure, elements, links, unconnected, warnings)
+    return LoadedSystem(structure, elements, links, warnings)
 
 
 def _end_unit(connection, element, connector, var):

@@ -1,7 +1,16 @@
-"""The planner component: reference trajectory (10) and outer loop (3)-(6)."""
+"""The planner component: reference trajectory (10) and outer loop (3)-(6), off-line or on-line.
+
+Off-line (``online = 0``, the paper's): the reference is computed ahead from the fixed obstacles.
+On-line (``online = 1``, the Intelligent Space, docs/intelligent_space.md): each sample moves the
+reference along the field of the fixed obstacles and the first ``n_people`` people of the inputs
+``person<i>_*``, at their measured and predicted positions.
+"""
 
 from ...core import paper_case
 from ...core.errors import require_integer_range
+from ...core.intelligent_space import ONLINE
+from ...core.online_planner import MAX_PREDICTION_POINTS, OnlineOuterLoop, OnlineParameters
+from ...core.pedestrians import MAX_PEOPLE
 from ...core.planner import INCREMENT_BACKWARD, OuterLoop, PlannerParameters
 from ...core.potential_field import Source
 from ..interface import Block, Component, integer_parameter, parameter, real_input, real_output
@@ -17,7 +26,9 @@ _DESCRIPTION = (
     "blocks (5), (6) give the references v_r and theta_r of the inner loops. Samples its inputs at "
     "the start of each communication step; a step of N h takes N samples with the inputs held, "
     "other steps are refused. Stops with an error when the "
-    "tracking error exceeds max_tracking_error (the outer loop diverged)."
+    "tracking error exceeds max_tracking_error (the outer loop diverged). With online = 1 the "
+    "reference is computed at each sample in the field of the obstacles and the people of the "
+    "inputs person<i>_x, _y, _vx, _vy (i <= n_people), at their measured and predicted positions."
 )
 
 
@@ -31,6 +42,18 @@ def _obstacle_slots():
             parameter(f"obs{j}_q", ob.q, "m2/s", f"strength of obstacle {j}, > 0 (repulsive)"),
         ]
     return tuple(slots)
+
+
+def _person_inputs():
+    inputs = []
+    for i in range(1, MAX_PEOPLE + 1):
+        inputs += [
+            real_input(f"person{i}_x", 0.0, "m", f"position x of person {i} (read on-line when n_people >= {i})"),
+            real_input(f"person{i}_y", 0.0, "m", f"position y of person {i}"),
+            real_input(f"person{i}_vx", 0.0, "m/s", f"velocity x of person {i}, for the prediction"),
+            real_input(f"person{i}_vy", 0.0, "m/s", f"velocity y of person {i}"),
+        ]
+    return tuple(inputs)
 
 
 _VARIABLES = (
@@ -57,7 +80,16 @@ _VARIABLES = (
     integer_parameter("increment", INCREMENT_BACKWARD, 0, 1,
                       "reference increment in (3), (4): 0 x_r,k - x_r,k-1; 1 x_r,k+1 - x_r,k"),
     integer_parameter("n_obstacles", len(paper_case.OBSTACLES), 0, MAX_OBSTACLES, "number of obstacle slots used"),
-) + _obstacle_slots()
+    integer_parameter("online", 0, 0, 1, "0: the reference computed off-line (the paper); 1: on-line among people"),
+    integer_parameter("n_people", 0, 0, MAX_PEOPLE, "on-line: number of person inputs read"),
+    integer_parameter("person_model", ONLINE.person_model, 0, 1,
+                      "on-line: a person is 1 a circle of radius person_radius in the field, 0 a source of strength person_q"),
+    parameter("person_radius", ONLINE.person_radius, "m", "on-line: radius a of a person's circle, > 0"),
+    parameter("person_q", ONLINE.person_q, "m2/s", "on-line: strength of a person's source, > 0"),
+    parameter("horizon", ONLINE.horizon, "s", "on-line: how far ahead the people's motion is predicted, >= 0"),
+    integer_parameter("prediction_points", ONLINE.prediction_points, 0, MAX_PREDICTION_POINTS,
+                      "on-line: predicted positions per person besides the measured one"),
+) + _person_inputs() + _obstacle_slots()
 
 
 
@@ -79,13 +111,30 @@ class PlannerBlock(Block):
         )
 
     @staticmethod
+    def online_parameters(values):
+        """:class:`OnlineParameters` from parameter values (validates them)."""
+        return OnlineParameters(person_model=int(values["person_model"]), person_radius=values["person_radius"],
+                                person_q=values["person_q"], horizon=values["horizon"],
+                                prediction_points=int(values["prediction_points"]))
+
+    @staticmethod
     def preview(values):
         return {"x_r": float(values["x_start"]), "y_r": float(values["y_start"])}
 
+    @staticmethod
+    def unused_inputs(values):
+        read = int(values["n_people"]) if int(values["online"]) else 0
+        return tuple(f"person{i}_{q}" for i in range(read + 1, MAX_PEOPLE + 1) for q in ("x", "y", "vx", "vy"))
+
     def __init__(self, values, start_time):
         params = self.core(values)
-        self.loop = loop = OuterLoop(params)
-        loop.precompute()  # off-line, as in the paper; the stepping loop only reads it
+        self.online = require_integer_range("online", values["online"], 0, 1)
+        self.n_people = require_integer_range("n_people", values["n_people"], 0, MAX_PEOPLE)
+        if self.online:
+            self.loop = loop = OnlineOuterLoop(params, self.online_parameters(values))
+        else:
+            self.loop = loop = OuterLoop(params)
+            loop.precompute()  # off-line, as in the paper; the stepping loop only reads it
         loop.initialize(values["x"], values["y"], values["theta"])
         self.sampling_period = params.h
 
@@ -94,12 +143,21 @@ class PlannerBlock(Block):
         return loop.x_r, loop.y_r, loop.v_r, loop.theta_r, loop.e_x, loop.e_y
 
     def sample(self, t, inputs):
-        return self.loop.step(t, *inputs)
+        x, y, theta = inputs[0], inputs[1], inputs[2]
+        if self.online:
+            people = tuple(inputs[3 + 4 * i:7 + 4 * i] for i in range(self.n_people))
+            return self.loop.step(t, x, y, theta, people)
+        return self.loop.step(t, x, y, theta)
 
     def get_state(self):
-        return self.loop.get_state()
+        state = self.loop.get_state()
+        if self.online:  # numbers and lists only, in a fixed order
+            return (tuple(state["outer_loop"]), tuple(state["reference"]))
+        return state
 
     def set_state(self, state):
+        if self.online:
+            state = {"outer_loop": state[0], "reference": state[1]}
         self.loop.set_state(state)
 
 

@@ -3,6 +3,7 @@
 from ...core.closed_loop import paper_case_setup, simulate_closed_loop
 from ...core.planner import OuterLoop
 from ..reference import ReferenceCase, default_core, piecewise_inputs, sample_time
+from ..registry import COMPONENTS
 
 
 def reference_case():
@@ -19,4 +20,8 @@ def reference_case():
     out_rows = [(0.0,) + tuple(getattr(planner, name) for name in names)]
     for k in range(n):
         out_rows.append((sample_time(k + 1, h),) + tuple(planner.step(sample_time(k, h), *held[k])))
-    return ReferenceCase("wmr_planner", 0.0, sample_time(n, h), h, (("x", "y", "theta"), in_rows), (names, out_rows))
+    # The person inputs (read on-line only) are in the input file too, at their start value 0.
+    people = COMPONENTS["planner"].inputs[3:]
+    in_rows = [row + (0.0,) * len(people) for row in in_rows]
+    return ReferenceCase("wmr_planner", 0.0, sample_time(n, h), h, (("x", "y", "theta") + people, in_rows),
+                         (names, out_rows))

@@ -1,0 +1,1 @@
+"""The pedestrians FMU of the Intelligent Space: people walking piecewise-linear paths."""
