@@ -196,10 +196,12 @@ class Execution:
         for inputs, _, outputs in self._plans.elements:
             self._write_inputs(inputs)
             self._read_outputs(outputs)
-        for name in self.order:
-            slave = self.slaves[name]
-            self._guard(slave.call, "fmi2ExitInitializationMode", slave.fmu.exitInitializationMode, user_error=True)
-        for outputs in self._plans.outputs:
+        # Each element leaves initialization mode in stepping order, its inputs set from what the elements
+        # before it show once they have left it (e.g. a positioning's first estimate reaches the planner).
+        for inputs, step, outputs in self._plans.elements:
+            self._write_inputs(inputs)
+            self._guard(step.slave.call, "fmi2ExitInitializationMode", step.slave.fmu.exitInitializationMode,
+                        user_error=True)
             self._read_outputs(outputs)
         self.data[0] = np.ctypeslib.as_array(self.values)[: len(self.columns)]
         self.parameters = self._parameters()
