@@ -51,6 +51,22 @@ def paper_ssp(fmu_dir):
 
 
 @pytest.fixture(scope="session")
+def online_run():
+    """The Intelligent Space scenario in one process (wmr_cosim.core.intelligent_space), planner on-line."""
+    from wmr_cosim.core.intelligent_space import intelligent_space_setup, simulate_intelligent_space
+
+    return simulate_intelligent_space(intelligent_space_setup(online_mode=1))
+
+
+@pytest.fixture(scope="session")
+def offline_run():
+    """The same with the paper's off-line planner."""
+    from wmr_cosim.core.intelligent_space import intelligent_space_setup, simulate_intelligent_space
+
+    return simulate_intelligent_space(intelligent_space_setup(online_mode=0))
+
+
+@pytest.fixture(scope="session")
 def runs(paper_ssp):
     """The paper case run four ways, once per session."""
     return {

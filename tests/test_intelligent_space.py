@@ -17,14 +17,7 @@ from wmr_cosim.core.positioning import SOURCE_CAMERA, SOURCE_HOLD, SOURCE_ODOMET
 from wmr_cosim.core.potential_field import reference_trajectory
 
 
-@pytest.fixture(scope="module")
-def online_run():
-    return simulate_intelligent_space(intelligent_space_setup(online_mode=1))
-
-
-@pytest.fixture(scope="module")
-def offline_run():
-    return simulate_intelligent_space(intelligent_space_setup(online_mode=0))
+# online_run, offline_run: the scenario in one process, once per session (tests/conftest.py).
 
 
 # -- clearance ----------------------------------------------------------------------------------------

@@ -47,6 +47,8 @@ def add_commands(subparsers):
                    help="run the system from the core math of its components, without FMUs (same parameters, order "
                    "and columns)")
     p.add_argument("--no-plots", action="store_true", help="do not write the figures")
+    p.add_argument("--animate", action="store_true",
+                   help="also write animation.gif, the run as an animation (the robot, its trail and the people)")
     p.add_argument("--quiet", action="store_true", help="print only errors")
 
 
@@ -116,7 +118,8 @@ def _run(args, stop):
 
     limits = parse_limits(args.unpack_limits) if args.unpack_limits is not None else None
     figures = () if args.no_plots else __import__("wmr_cosim.figures.run", fromlist=["FIGURES"]).FIGURES.values()
-    out = ensure_output_dir(args.out, (RESULTS, SUMMARY, FAILURE, PARTIAL, *figures))
+    animation = (__import__("wmr_cosim.figures.run", fromlist=["ANIMATION"]).ANIMATION,) if args.animate else ()
+    out = ensure_output_dir(args.out, (RESULTS, SUMMARY, FAILURE, PARTIAL, *figures, *animation))
     quiet = args.quiet
     ssp = Path(args.ssp) if args.ssp else _paper_case(out, quiet)
     order = [s.strip() for s in args.order.split(",")] if args.order else None
@@ -146,11 +149,14 @@ def _run(args, stop):
         raise
     progress.close()
     figures = []
-    if not args.no_plots:
-        from ..figures.run import write_figures
+    if not args.no_plots or args.animate:
+        from ..figures.run import ANIMATION, write_animation, write_figures
 
         def more():
-            figures.extend(write_figures(result, out))
+            if not args.no_plots:
+                figures.extend(write_figures(result, out))
+            if args.animate:
+                figures.append(write_animation(result, out / ANIMATION))
     # results.csv, the figures and summary.json replace the earlier ones together: a signal before the
     # last is written leaves all of them as they were, one during the renames takes effect after them.
     # While they are written a signal is only noted and acted on between two files (raised inside
@@ -161,7 +167,8 @@ def _run(args, stop):
 
     with deferring(stop):
         summary = write_results(result, out, ssp, in_process=args.in_process,
-                                more=None if args.no_plots else more, checkpoint=checkpoint)
+                                more=more if not args.no_plots or args.animate else None,
+                                checkpoint=checkpoint)
     checkpoint()  # a signal during the renames
     written = [out / RESULTS, out / SUMMARY, *figures]
     say("wrote " + ", ".join(str(p) for p in written))

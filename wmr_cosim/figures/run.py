@@ -1,5 +1,7 @@
 """The paper's figures from a run: Fig. 7 (vector field and reference trajectory), Fig. 8
-(reference and actual trajectory), Fig. 9 (u1 versus t) and Fig. 10 (u2 versus t).
+(reference and actual trajectory), Fig. 9 (u1 versus t) and Fig. 10 (u2 versus t); with people
+in the system (a ``wmr_pedestrians`` element, the Intelligent Space), the trajectory among the
+people's paths with time marks and the clearance versus time; and on request an animation.
 
 They need the roles of Fig. 3 in the system: a ``wmr_planner`` element (reference,
 obstacles, goal) and a ``wmr_plant`` element whose inputs u1, u2 are fed by the
@@ -12,17 +14,24 @@ of :data:`FIGURES`, so what is drawn can be read back from the artists.
 import numpy as np
 
 from ..components.registry import COMPONENTS
+from ..core.clearance import clearance_series
 from ..core.potential_field import field
+from ..orchestrator.results import clearance_targets
 from . import new_figure, save_figure
 
-__all__ = ["FIGURES", "draw_figures", "write_figures", "figure7", "figure8", "figure_control"]
+__all__ = ["FIGURES", "ANIMATION", "draw_figures", "write_figures", "figure7", "figure8", "figure_control",
+           "figure_space", "figure_clearance", "write_animation"]
 
 FIGURES = {
     "fig7": "fig7_vector_field.png",
     "fig8": "fig8_trajectory.png",
     "fig9": "fig9_u1.png",
     "fig10": "fig10_u2.png",
+    "space": "space_trajectory.png",
+    "clearance": "clearance.png",
 }
+ANIMATION = "animation.gif"
+TIME_MARK = 100.0  # s between the time marks of the trajectory among the people
 
 
 def _source_of(result, target):
@@ -108,6 +117,104 @@ def figure_control(result, column, number, label, path=None):
     return _save(fig, path)
 
 
+def _people(result):
+    """``[(label, x, y)]`` of the people walking in ``result`` (the targets that move)."""
+    return [(t.name, np.asarray(t.x), np.asarray(t.y)) for t in clearance_targets(result) if np.ndim(t.x)]
+
+
+def figure_space(result, planner_name, plant_name, planner, path=None):
+    """The robot's trajectory and the reference among the people's paths, with time marks every
+    :data:`TIME_MARK` seconds on the robot and on each person, and the closest approach."""
+    x_r, y_r = result.signal(f"{planner_name}.x_r"), result.signal(f"{planner_name}.y_r")
+    x, y = result.signal(f"{plant_name}.x"), result.signal(f"{plant_name}.y")
+    people = _people(result)
+    fig, ax = _new(6.4, 6.4)
+    ax.plot(x_r, y_r, "k:", lw=1.5, label="reference trajectory")
+    ax.plot(x, y, "b-", lw=1.2, label="robot")
+    marks = np.flatnonzero(np.isclose(np.mod(result.times - result.times[0] + 1e-9, TIME_MARK), 0.0, atol=1e-6))
+    ax.plot(x[marks], y[marks], "b.", ms=5)
+    colours = ("#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf", "#2ca02c")
+    for (label, px, py), colour in zip(people, colours):
+        ax.plot(px, py, "-", color=colour, lw=1.0, label=f"{label}")
+        ax.plot(px[marks], py[marks], ".", color=colour, ms=5)
+    for k in marks:
+        ax.annotate(f"{result.times[k]:.0f} s", (x[k], y[k]), fontsize=6, color="b", xytext=(3, 3),
+                    textcoords="offset points")
+    targets = clearance_targets(result)
+    distances, _ = clearance_series(list(result.times), list(x), list(y), targets)
+    k = int(np.argmin(distances))
+    ax.plot([x[k]], [y[k]], "x", color="r", ms=9, mew=2, label=f"closest: {distances[k]:.2f} m at {result.times[k]:.0f} s")
+    return _finish_plane(fig, ax, planner, _limits(planner, (x_r, y_r), (x, y), *[(px, py) for _, px, py in people]),
+                         "Trajectory among the people (marks every 100 s)", path)
+
+
+def figure_clearance(result, plant_name, path=None):
+    """The robot's distance to the nearest obstacle or person versus time, and the 0.5 m it must keep."""
+    from ..core.intelligent_space import REQUIRED_CLEARANCE
+
+    targets = clearance_targets(result)
+    x, y = result.signal(f"{plant_name}.x"), result.signal(f"{plant_name}.y")
+    fig, ax = _new(7.2, 3.6)
+    for target in targets:
+        d, _ = clearance_series(list(result.times), list(x), list(y), [target])
+        ax.plot(result.times, d, lw=0.8, label=target.name)
+    nearest, _ = clearance_series(list(result.times), list(x), list(y), targets)
+    ax.plot(result.times, nearest, "k-", lw=1.6, label="nearest")
+    ax.axhline(REQUIRED_CLEARANCE, color="r", ls="--", lw=1.0, label=f"{REQUIRED_CLEARANCE:g} m")
+    ax.set(xlabel="t [s]", ylabel="clearance [m]", xlim=(result.times[0], result.times[-1]),
+           ylim=(0.0, min(10.0, float(np.max(nearest)) * 1.2 + 0.5)), title="Clearance versus time")
+    ax.grid(True, lw=0.4, alpha=0.6)
+    ax.legend(fontsize=7, ncol=2, loc="upper right")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def write_animation(result, path, frames=120, fps=12):
+    """An animation of the run as a GIF (matplotlib's Pillow writer): the robot, the reference point and
+    the people moving, ``frames`` frames evenly over the run; returns ``path``."""
+    import tempfile
+    from pathlib import Path
+
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    from ..fileio import atomic_write
+
+    planner_name, plant_name = result.element_of_model("wmr_planner"), result.element_of_model("wmr_plant")
+    if not plant_name:
+        raise ValueError("an animation needs a wmr_plant element")
+    x, y = result.signal(f"{plant_name}.x"), result.signal(f"{plant_name}.y")
+    people = _people(result)
+    fig, ax = _new(5.6, 5.6)
+    if planner_name:
+        planner = COMPONENTS["planner"].block.core(result.parameters[planner_name])
+        x_r, y_r = result.signal(f"{planner_name}.x_r"), result.signal(f"{planner_name}.y_r")
+        ax.plot(x_r, y_r, "k:", lw=1.0)
+        _scene(ax, planner)
+        (x0, x1), (y0, y1) = _limits(planner, (x, y), *[(px, py) for _, px, py in people])
+        ax.set(xlim=(x0, x1), ylim=(y0, y1), aspect="equal", xlabel="x [m]", ylabel="y [m]")
+    trail, = ax.plot([], [], "b-", lw=1.0)
+    robot, = ax.plot([], [], "bo", ms=7)
+    walkers = [ax.plot([], [], "o", color="#ff7f0e", ms=7)[0] for _ in people]
+    clock = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=9)
+    indices = np.linspace(0, len(result.times) - 1, max(2, int(frames))).round().astype(int)
+
+    def draw(k):
+        trail.set_data(x[:k + 1], y[:k + 1])
+        robot.set_data([x[k]], [y[k]])
+        for artist, (_, px, py) in zip(walkers, people):
+            artist.set_data([px[k]], [py[k]])
+        clock.set_text(f"t = {result.times[k]:.0f} s")
+        return [trail, robot, clock, *walkers]
+
+    animation = FuncAnimation(fig, draw, frames=indices, blit=False)
+    with tempfile.TemporaryDirectory(prefix="wmr_animation_") as tmp:
+        gif = Path(tmp) / "animation.gif"
+        animation.save(gif, writer=PillowWriter(fps=fps))  # the writer names its own file
+        with atomic_write(path, "wb") as f:
+            f.write(gif.read_bytes())
+    return path
+
+
 def _figure_makers(result):
     """``(key of FIGURES, function drawing that Figure)`` for the figures the system's roles allow."""
     planner_name, plant_name = result.element_of_model("wmr_planner"), result.element_of_model("wmr_plant")
@@ -122,6 +229,10 @@ def _figure_makers(result):
             source = _source_of(result, f"{plant_name}.{plant_input}")
             if source:
                 makers.append((key, lambda s=source, n=number, u=plant_input: figure_control(result, s, n, u)))
+    if plant_name and _people(result):  # the Intelligent Space
+        if planner_name:
+            makers.append(("space", lambda: figure_space(result, planner_name, plant_name, planner)))
+        makers.append(("clearance", lambda: figure_clearance(result, plant_name)))
     return makers
 
 
