@@ -17,6 +17,7 @@ Standard library only: this module travels inside the PI-FC FMU.
 
 from dataclasses import dataclass
 
+from . import paper_case
 from .errors import ParameterError
 from .eso_tuning import pifc_tuning
 from .fuzzy import FuzzyBlock, FuzzyBlockParameters
@@ -37,14 +38,14 @@ class PIFCParameters:
     controller; the result is :attr:`tuning`.
     """
 
-    beta: float = 4.0
-    T_sigma: float = 1.0
-    k_p: float = 1.0
-    h: float = 0.1
-    B_e: float = 0.3
-    m: float = 0.8
-    n: float = 1.2
-    p: float = 1.4
+    beta: float = paper_case.BETA
+    T_sigma: float = paper_case.T_SIGMA
+    k_p: float = paper_case.K_P
+    h: float = paper_case.H
+    B_e: float = paper_case.B_E1
+    m: float = paper_case.M
+    n: float = paper_case.N
+    p: float = paper_case.P
     mode: int = MODE_FUZZY
     ref_filter: int = REF_FILTER_15
 
