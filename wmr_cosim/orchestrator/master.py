@@ -31,6 +31,7 @@ import numpy as np
 
 from ..core.errors import SimulationError, UserError
 from .algorithms import ALGORITHMS, Inputs, LoopState, Outputs, Plans, Step, Stopped
+from .compiled import CompiledLoop, loop_choice
 from .interrupt import RunInterrupted
 from .slave import FMI_FATAL, FMI_WARNING, FmiCallFailed, FmiLog, FmuSlave
 
@@ -39,6 +40,7 @@ __all__ = ["Execution", "RunResult", "DEFAULT_BOUND", "STEP_TOLERANCE"]
 DEFAULT_BOUND = 1e6
 STEP_TOLERANCE = 1e-9  # relative, for whole numbers of steps and sampling periods
 MAX_RESULT_BYTES = 8 * 2**30  # the result array of one run is kept in memory
+POLL_STEPS = 10  # macro steps of the compiled loop between two looks at a stop request
 
 
 @dataclass
@@ -181,6 +183,12 @@ class Execution:
         stopped = self.stop.is_set if self.stop is not None else _never
         self._loop_state = LoopState(self.values, self.start_time, self.step_size, ctypes.memmove, row,
                                      ctypes.addressof(self.values), self.data.ctypes.data, self._check, stopped)
+        # The stepping loop: the compiled one where it can be had (orchestrator/compiled.py), else Python's.
+        self.loop_kind = loop_choice()
+        self._compiled = None
+        if self.loop_kind == "compiled":
+            self._compiled = CompiledLoop(self._plans.elements, self.values, len(self.columns), self.data,
+                                          jacobi=self.algorithm == "jacobi")
 
     def initialize(self):
         """Parameters, initial values through the connections, then leave initialization mode."""
@@ -270,7 +278,20 @@ class Execution:
 
     def advance(self, k0, k1):
         """Macro steps ``k0`` to ``k1 - 1`` with the run's algorithm (:meth:`run` makes them all, with the checks)."""
-        self._loop(self._plans, self._loop_state, k0, k1)
+        if self._compiled is None:
+            self._loop(self._plans, self._loop_state, k0, k1)
+            return
+        # The compiled loop in runs of POLL_STEPS, a stop request seen between them.
+        run, t0, h, stopped = self._compiled.run, self.start_time, self.step_size, self._loop_state.stopped
+        k = k0
+        while k < k1:
+            k_end = min(k1, k + POLL_STEPS)
+            failure = run(k, k_end, t0, h)
+            if failure is not None:
+                self._check(*failure)
+            k = k_end
+            if stopped():
+                raise Stopped(k)
 
     @staticmethod
     def _check(k, slave, call, status):
