@@ -7,6 +7,17 @@ from types import SimpleNamespace
 
 import wmr_cosim  # noqa: F401  (first: it keeps OpenBLAS to one thread before fmpy imports numpy; see there)
 
+import atexit
+import os
+import shutil
+import tempfile
+
+# The user's cache (unpacked FMUs, the compiled loop: wmr_cosim.cache) of this test session alone,
+# shared by the processes the tests start.
+if "WMR_COSIM_CACHE" not in os.environ:
+    os.environ["WMR_COSIM_CACHE"] = tempfile.mkdtemp(prefix="wmr_cosim_test_cache_")
+    atexit.register(shutil.rmtree, os.environ["WMR_COSIM_CACHE"], True)
+
 import pytest
 from fmpy import calloc, free, read_model_description
 from fmpy.fmi1 import FMICallException

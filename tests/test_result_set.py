@@ -19,6 +19,9 @@ from wmr_cosim.orchestrator.simulate import simulate_ssp
 
 RUN = ["--in-process", "--stop-time", "20", "--quiet"]
 
+# The figures of the paper case (no people in it: not the Intelligent Space's two).
+PAPER_FIGURES = [run_figures.FIGURES[key] for key in ("fig7", "fig8", "fig9", "fig10")]
+
 
 def snapshot(folder):
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.is_file()}
@@ -43,7 +46,7 @@ def earlier(complete_run, tmp_path):
 
 def test_summary_records_every_file_of_the_set(earlier):
     summary = json.loads((earlier / "summary.json").read_text())
-    assert set(summary["files"]) == {"results.csv", *run_figures.FIGURES.values()}
+    assert set(summary["files"]) == {"results.csv", *PAPER_FIGURES}
     assert summary["files"]["results.csv"]["bytes"] == (earlier / "results.csv").stat().st_size
 
 
@@ -68,7 +71,7 @@ def test_a_signal_while_the_files_are_written_leaves_all_the_earlier_ones(paper_
     assert main(["run", str(paper_ssp), "--out", str(earlier), *RUN]) == status
     assert capsys.readouterr().err.startswith(f"wmr-cosim run: interrupted ({signal.Signals(signum).name})")
     # the signal is acted on once fig10 is complete, not inside matplotlib's drawing
-    assert staged == ["results.csv", *run_figures.FIGURES.values()]
+    assert staged == ["results.csv", *PAPER_FIGURES]
     assert snapshot(earlier) == before  # results.csv, figures, summary.json, failure.json: all as they were
     assert not [p for p in earlier.iterdir() if p.name.endswith(".part")]
 
@@ -89,7 +92,7 @@ def test_a_signal_during_the_renames_waits_for_the_last_one(paper_ssp, earlier, 
     assert main(["run", str(paper_ssp), "--out", str(earlier), *RUN]) == 143
     monkeypatch.undo()
     assert capsys.readouterr().err.startswith("wmr-cosim run: interrupted (SIGTERM)")
-    assert renamed == ["results.csv", *run_figures.FIGURES.values(), "summary.json"]  # the record last
+    assert renamed == ["results.csv", *PAPER_FIGURES, "summary.json"]  # the record last
     after = snapshot(earlier)
     assert "failure.json" not in after  # the set's stale report went with the new set
     assert all(after[name] != before[name] for name in after)  # every file is the new run's

@@ -50,7 +50,7 @@ def test_a_signal_stops_the_run_and_keeps_what_it_computed(paper_ssp, tmp_path, 
                                stderr=subprocess.PIPE, text=True, env=env)
     try:
         assert "1000000 steps" in process.stdout.readline()  # printed once the FMUs are unpacked and checked
-        assert any(tmp.glob("wmr_ssp_*")) and any(tmp.glob("wmr_cosim_fmus_*/*"))
+        assert any(tmp.glob("wmr_ssp_*"))  # the SSP is unpacked for the run (the FMUs in the user's cache)
         _wait_for_cpu(process.pid, 0.9)  # imports, unpacking and instantiation take about 0.5 s of CPU, then it steps
         process.send_signal(signum)
         _, err = process.communicate(timeout=30)
@@ -65,7 +65,7 @@ def test_a_signal_stops_the_run_and_keeps_what_it_computed(paper_ssp, tmp_path, 
     times, columns, data = read_results_csv(out / "results.partial.csv")
     assert times[-1] == failure["time"] and np.isfinite(data).all() and "plant.x" in columns
     assert {n: (out / n).read_bytes() for n in EARLIER} == EARLIER  # no result is reported for it
-    assert list(tmp.iterdir()) == []  # wmr_ssp_* and wmr_cosim_fmus_* removed
+    assert list(tmp.iterdir()) == []  # wmr_ssp_* removed
 
 
 def test_the_api_stops_at_the_next_macro_step_on_request(paper_ssp):

@@ -116,15 +116,19 @@ class Fmi2Slave(_PythonFmuSlave):
                 ),
                 nested=False,
             )
-        self._input_names = tuple(inputs)
-        if len(inputs) > 1:
-            self._input_values = operator.attrgetter(*inputs)
-        elif inputs:
-            name = inputs[0]
+        self.read_inputs(inputs)
+        self.parameters_changed()
+
+    def read_inputs(self, names):
+        """Step with the Real inputs ``names`` (in that order): each doStep checks and passes only them."""
+        self._input_names = tuple(names)
+        if len(names) > 1:
+            self._input_values = operator.attrgetter(*names)
+        elif names:
+            name = names[0]
             self._input_values = lambda slave: (getattr(slave, name),)
         else:
             self._input_values = lambda slave: ()
-        self.parameters_changed()
 
     @staticmethod
     def hold_namespace(namespace):
@@ -143,8 +147,8 @@ class Fmi2Slave(_PythonFmuSlave):
         """Build the core objects from the parameters (validates them); set initial outputs."""
         raise NotImplementedError
 
-    def step(self, current_time, step_size):
-        """Advance from ``current_time`` by ``step_size`` using the current inputs."""
+    def step(self, current_time, step_size, inputs):
+        """Advance from ``current_time`` by ``step_size`` with ``inputs``, the values of the inputs read."""
         raise NotImplementedError
 
     def calculated_parameters(self):
@@ -164,6 +168,7 @@ class Fmi2Slave(_PythonFmuSlave):
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self.start_time = float(start_time)
+        self.stop_time = None if stop_time is None else float(stop_time)
 
     def exit_initialization_mode(self):
         self.refused = False
@@ -181,14 +186,15 @@ class Fmi2Slave(_PythonFmuSlave):
 
     def do_step(self, current_time, step_size):
         try:
+            inputs = self._input_values(self)
             # A sum is finite when every term is (the sum of large finite terms may overflow: look closer).
-            if not math.isfinite(sum(self._input_values(self))):
+            if not math.isfinite(sum(inputs)):
                 bad = [n for n in self._input_names if not math.isfinite(getattr(self, n))]
                 if bad:
                     raise StepRefused(
                         f"input {bad[0]} = {getattr(self, bad[0])!r} at t = {current_time:g} s is not finite"
                     )
-            self.step(current_time, step_size)
+            self.step(current_time, step_size, inputs)
         except (StepRefused, WmrError) as e:
             self._report(e)
             if isinstance(e, StepRefused) or self._behind_loader:
@@ -456,11 +462,17 @@ class ComponentSlave(Fmi2Slave):
 
     def initialize(self):
         values = {name: getattr(self, name) for name in self._SETTABLE}
-        self.block = self.COMPONENT.block(values, self.start_time)
+        block = self.COMPONENT.block
+        self.block = block(values, self.start_time)
+        stop_time = getattr(self, "stop_time", None)
+        if stop_time is not None and math.isfinite(stop_time) and stop_time > self.start_time:
+            self.block.expect(self.start_time, stop_time)
+        unused = set(block.unused_inputs(values))  # a suffix of the inputs (Block.unused_inputs)
+        self.read_inputs([name for name in self.COMPONENT.inputs if name not in unused])
         self.__dict__.update(zip(self._OUTPUTS, self.block.outputs()))
 
-    def step(self, current_time, step_size):
-        self.__dict__.update(zip(self._OUTPUTS, self.block.step(current_time, step_size, self._input_values(self))))
+    def step(self, current_time, step_size, inputs):
+        self.__dict__.update(zip(self._OUTPUTS, self.block.step(current_time, step_size, inputs)))
 
     def core_state(self):
         return self.block.get_state()

@@ -147,13 +147,19 @@ class Block:
 
     @staticmethod
     def unused_inputs(values):
-        """The inputs the block does not read with these parameter values (not worth a warning unconnected)."""
+        """The inputs the block does not read with these parameter values (not worth a warning unconnected).
+
+        They must be the last inputs: an FMU slave then passes :meth:`step` only the inputs before them.
+        """
         return ()
 
     @staticmethod
     def calculated(values):
         """The calculated parameters for these parameter values: name -> value."""
         return {}
+
+    def expect(self, start_time, stop_time):
+        """The run goes from ``start_time`` to ``stop_time``: a block may compute ahead what that needs."""
 
     def outputs(self):
         raise NotImplementedError

@@ -22,6 +22,7 @@ import tempfile
 from pathlib import Path
 
 from ..cache import cache_dir
+from ..core.errors import UserError
 
 __all__ = ["SOURCE", "loop_library", "CompiledLoop", "loop_choice"]
 
@@ -104,16 +105,19 @@ def _compile(compiler, path):
 def loop_choice():
     """'compiled' or 'python': which loop the master runs here, from ``WMR_COSIM_LOOP`` and the compiler.
 
-    Raises RuntimeError when ``WMR_COSIM_LOOP=compiled`` and the compiled loop cannot be had.
+    Raises UserError for another value of ``WMR_COSIM_LOOP``, and when it asks for the compiled
+    loop and that cannot be had.
     """
     wanted = os.environ.get("WMR_COSIM_LOOP", "").strip().lower()
+    if wanted not in ("", "python", "compiled"):
+        raise UserError(f"WMR_COSIM_LOOP={os.environ['WMR_COSIM_LOOP']!r} is not a loop: use 'compiled' or 'python'")
     if wanted == "python":
         return "python"
     library, problem = loop_library()
     if library is not None:
         return "compiled"
     if wanted == "compiled":
-        raise RuntimeError(f"WMR_COSIM_LOOP=compiled, but {problem}")
+        raise UserError(f"WMR_COSIM_LOOP=compiled, but {problem}")
     return "python"
 
 

@@ -51,7 +51,7 @@ def _plans(system):
     return plans, first
 
 
-def _initialize(plans, ordered, n_outputs, start_time):
+def _initialize(plans, ordered, n_outputs, start_time, stop_time):
     """The blocks, made as the master initializes the FMUs: outputs the parameters fix reach their inputs
     first; then, in stepping order, each block is made from the inputs the blocks before it show."""
     row = [0.0] * n_outputs
@@ -66,6 +66,7 @@ def _initialize(plans, ordered, n_outputs, start_time):
                 plan.values[name] = row[source]
         try:
             plan.block = plan.component.block(plan.values, start_time)
+            plan.block.expect(start_time, stop_time)
         except UserError as e:  # the core refuses a parameter value, by name
             raise UserError(f"{plan.name}: {e}") from None
         row[plan.first:plan.first + len(plan.component.outputs)] = plan.block.outputs()
@@ -91,7 +92,7 @@ def simulate_in_process(system, step_size, start_time, stop_time, algorithm, ord
     plans, n_outputs = _plans(system)
     by_name = {plan.name: plan for plan in plans}
     ordered = [by_name[name] for name in order]
-    row = _initialize(plans, ordered, n_outputs, start_time)
+    row = _initialize(plans, ordered, n_outputs, start_time, stop_time)
     _check_steps(plans, step_size)
     n_steps = int(round((stop_time - start_time) / step_size))
     rows = [tuple(row)]

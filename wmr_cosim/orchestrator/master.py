@@ -281,11 +281,12 @@ class Execution:
         if self._compiled is None:
             self._loop(self._plans, self._loop_state, k0, k1)
             return
-        # The compiled loop in runs of POLL_STEPS, a stop request seen between them.
+        # The compiled loop in runs of POLL_STEPS, a stop request seen between them; one already made
+        # (say by a progress callback) stops it after the next step, as the Python loop does.
         run, t0, h, stopped = self._compiled.run, self.start_time, self.step_size, self._loop_state.stopped
         k = k0
         while k < k1:
-            k_end = min(k1, k + POLL_STEPS)
+            k_end = min(k1, k + (1 if stopped() else POLL_STEPS))
             failure = run(k, k_end, t0, h)
             if failure is not None:
                 self._check(*failure)

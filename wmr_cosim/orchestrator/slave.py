@@ -19,6 +19,7 @@ same FMU again reuses the library.
 """
 
 import atexit
+import compileall
 import ctypes
 import hashlib
 import itertools
@@ -161,8 +162,8 @@ def extracted_fmu(fmu_path, limits=None, label=None):
 
     Unpacked by :func:`wmr_cosim.archive.safe_unpack` within ``limits`` (messages name the
     FMU as ``label``, default its path) into the user's cache (:mod:`wmr_cosim.cache`),
-    under the digest of the FMU's bytes: later processes reuse the folder, and the Python
-    bytecode the FMU's interpreter writes there.  A failed unpacking leaves nothing behind.
+    under the digest of the FMU's bytes, its Python compiled there: later processes reuse the
+    folder and the bytecode.  A failed unpacking leaves nothing behind.
     """
     with open(fmu_path, "rb") as f:
         digest = hashlib.file_digest(f, "sha256").hexdigest()
@@ -175,6 +176,8 @@ def extracted_fmu(fmu_path, limits=None, label=None):
                 partial = tempfile.mkdtemp(dir=root, prefix=".part-")
                 try:
                     safe_unpack(fmu_path, partial, _fmu_member, label or str(fmu_path), limits, "FMU")
+                    # Its Python compiled once here, for every later process (also with PYTHONDONTWRITEBYTECODE).
+                    compileall.compile_dir(os.path.join(partial, "resources"), quiet=2)
                     try:
                         os.replace(partial, target)
                     except OSError:

@@ -6,6 +6,8 @@ reference along the field of the fixed obstacles and the first ``n_people`` peop
 ``person<i>_*``, at their measured and predicted positions.
 """
 
+import math
+
 from ...core import paper_case
 from ...core.errors import require_integer_range
 from ...core.intelligent_space import ONLINE
@@ -133,10 +135,16 @@ class PlannerBlock(Block):
         if self.online:
             self.loop = loop = OnlineOuterLoop(params, self.online_parameters(values))
         else:
-            self.loop = loop = OuterLoop(params)
-            loop.precompute()  # off-line, as in the paper; the stepping loop only reads it
+            self.loop = loop = OuterLoop(params)  # the reference off-line, as in the paper: see expect
         loop.initialize(values["x"], values["y"], values["theta"])
         self.sampling_period = params.h
+
+    def expect(self, start_time, stop_time):
+        # The reference ahead for the samples of the run (and the one after, for increment = 1); the
+        # stepping loop then only reads it.  Unasked, or beyond, it is computed as the samples come:
+        # the same numbers, one sample at a time.
+        h = self.sampling_period
+        self.loop.precompute(max(0, math.ceil((stop_time - start_time) / h * (1.0 + 1e-9))) + 2)
 
     def outputs(self):
         loop = self.loop
