@@ -68,9 +68,9 @@ class Element:
 
     def unused_inputs(self):
         """Inputs the element does not read with its parameters (a declared component says which)."""
-        from ..components.registry import COMPONENTS
+        from ..components.registry import find_component
 
-        component = next((c for c in COMPONENTS.values() if c.model_name == self.model_name), None)
+        component = find_component(self.model_name)
         return frozenset(component.block.unused_inputs(self.values())) if component else frozenset()
 
 
@@ -102,8 +102,13 @@ class LoadedSystem:
     def unconnected(self):
         """(element, input) pairs with no connection that the element reads (with its current parameters)."""
         fed = {link.target for link in self.links}
-        return [(e.name, i) for e in self.elements for i in e.inputs
-                if (e.name, i) not in fed and i not in e.unused_inputs()]
+        unconnected = []
+        for e in self.elements:
+            inputs = [i for i in e.inputs if (e.name, i) not in fed]
+            if inputs:
+                unused = e.unused_inputs()
+                unconnected += [(e.name, i) for i in inputs if i not in unused]
+        return unconnected
 
     def element(self, name):
         found = next((e for e in self.elements if e.name == name), None)
