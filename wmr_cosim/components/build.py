@@ -280,6 +280,7 @@ def _install_loader(fmu, plan, tmp, guid):
                     out.writestr(f"binaries/linux64/{loader.real_library_name(identifier)}", data)
                     out.write(compiled, binary)
                 else:
+                    info.compress_type = zipfile.ZIP_DEFLATED  # pythonfmu stores its members uncompressed
                     out.writestr(info, data)
             out.writestr(loader.MANIFEST_MEMBER, json.dumps(manifest, indent=1) + "\n")
     return result

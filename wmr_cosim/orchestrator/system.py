@@ -18,6 +18,7 @@ Loading checks everything that can be checked before any FMU runs:
 The Gauss-Seidel order is derived from the connections (:func:`derive_order`).
 """
 
+import contextlib
 import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -189,9 +190,17 @@ def _model_description(path, cache, package):
         label = package.label(path.relative_to(package.root).as_posix()) if path.is_relative_to(package.root) \
             else str(path)
         folder = Path(extracted_fmu(path, package.limits, label))  # bounded, before anything reads it
+        # Validated against the FMI schema once per content: the unpacked folder is named by the FMU's digest,
+        # and the mark sits beside it, outside what the FMU's archive can write.
+        validated = folder.with_name(folder.name + ".validated")
         try:
-            with schema.LOCK:  # it compiles the FMI schema
-                md = read_model_description(str(path), validate=True)
+            if validated.exists():
+                md = read_model_description(str(folder), validate=False)
+            else:
+                with schema.LOCK:  # it compiles the FMI schema
+                    md = read_model_description(str(folder), validate=True)
+                with contextlib.suppress(OSError):
+                    validated.touch()
         except Exception as e:
             first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise UserError(f"{path.name}: not a valid FMU: {first}") from None

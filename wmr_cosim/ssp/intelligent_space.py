@@ -11,7 +11,7 @@ off-line planner in the same space.  The scenario's values come from
 from ..components.is_positioning_fmu.component import parameter_values as positioning_values
 from ..components.pedestrians_fmu.component import parameter_values as people_values
 from ..core import paper_case
-from ..core.intelligent_space import PEOPLE, POSITIONING, STOP_TIME
+from ..core.intelligent_space import ONLINE, PEOPLE, POSITIONING, STOP_TIME
 from . import paper_case as fig3
 from .systems import SystemDeclaration, system_structure, write_system
 
@@ -22,7 +22,9 @@ SSP_NAME = "intelligent_space.ssp"
 
 ELEMENTS = {
     "planner": ("planner", "on-line reference among the people (10) and outer loop (3)-(6) on the measured pose",
-                {"online": 1, "n_people": len(PEOPLE)}),
+                {"online": 1, "n_people": len(PEOPLE), "person_model": ONLINE.person_model,
+                 "person_radius": ONLINE.person_radius, "person_q": ONLINE.person_q, "horizon": ONLINE.horizon,
+                 "prediction_points": ONLINE.prediction_points}),
     **{name: element for name, element in fig3.ELEMENTS.items() if name != "planner"},
     "is_positioning": ("is_positioning", "camera positioning of the space, odometry when the link is lost",
                        positioning_values(POSITIONING)),

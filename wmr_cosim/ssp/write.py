@@ -325,7 +325,8 @@ def write_ssp(structure, path, resources=None):
     with atomic_write(path, "wb") as f, zipfile.ZipFile(f, "w") as z:
         for name, content in members.items():
             info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))  # reproducible archives
-            info.compress_type = zipfile.ZIP_DEFLATED
+            # An FMU is a compressed archive itself: stored, it is read back without inflating it again.
+            info.compress_type = zipfile.ZIP_STORED if name.lower().endswith(".fmu") else zipfile.ZIP_DEFLATED
             info.external_attr = 0o644 << 16
             if isinstance(content, bytes):
                 z.writestr(info, content)

@@ -10,7 +10,6 @@ import math
 
 from ...core import paper_case
 from ...core.errors import require_integer_range
-from ...core.intelligent_space import ONLINE
 from ...core.online_planner import MAX_PREDICTION_POINTS, OnlineOuterLoop, OnlineParameters
 from ...core.pedestrians import MAX_PEOPLE
 from ...core.planner import INCREMENT_BACKWARD, OuterLoop, PlannerParameters
@@ -18,6 +17,8 @@ from ...core.potential_field import Source
 from ..interface import Block, Component, integer_parameter, parameter, real_input, real_output
 
 __all__ = ["COMPONENT", "PlannerBlock", "MAX_OBSTACLES"]
+
+ONLINE = OnlineParameters()  # the on-line defaults (the scenario's, core.intelligent_space.ONLINE, are set by its SSP)
 
 # Stop time of the FMU's DefaultExperiment, for a host that runs it alone: the robot standing at the start while the reference sets off along the field and the outer loop (3)-(6) asks it to follow (past about 250 s the tracking error exceeds max_tracking_error).
 _STOP_TIME = 200.0
