@@ -7,6 +7,17 @@ from types import SimpleNamespace
 
 import wmr_cosim  # noqa: F401  (first: it keeps OpenBLAS to one thread before fmpy imports numpy; see there)
 
+import atexit
+import os
+import shutil
+import tempfile
+
+# The user's cache (unpacked FMUs, the compiled loop: wmr_cosim.cache) of this test session alone,
+# shared by the processes the tests start.
+if "WMR_COSIM_CACHE" not in os.environ:
+    os.environ["WMR_COSIM_CACHE"] = tempfile.mkdtemp(prefix="wmr_cosim_test_cache_")
+    atexit.register(shutil.rmtree, os.environ["WMR_COSIM_CACHE"], True)
+
 import pytest
 from fmpy import calloc, free, read_model_description
 from fmpy.fmi1 import FMICallException
@@ -48,6 +59,22 @@ def fmu_dir(cli_build):
 @pytest.fixture(scope="session")
 def paper_ssp(fmu_dir):
     return write_paper_case(fmu_dir).path
+
+
+@pytest.fixture(scope="session")
+def online_run():
+    """The Intelligent Space scenario in one process (wmr_cosim.core.intelligent_space), planner on-line."""
+    from wmr_cosim.core.intelligent_space import intelligent_space_setup, simulate_intelligent_space
+
+    return simulate_intelligent_space(intelligent_space_setup(online_mode=1))
+
+
+@pytest.fixture(scope="session")
+def offline_run():
+    """The same with the paper's off-line planner."""
+    from wmr_cosim.core.intelligent_space import intelligent_space_setup, simulate_intelligent_space
+
+    return simulate_intelligent_space(intelligent_space_setup(online_mode=0))
 
 
 @pytest.fixture(scope="session")

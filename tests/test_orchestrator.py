@@ -17,7 +17,7 @@ from wmr_cosim.orchestrator.master import Execution
 from wmr_cosim.orchestrator.results import read_results_csv, write_failure, write_results
 from wmr_cosim.orchestrator.simulate import simulate_ssp
 from wmr_cosim.orchestrator.system import derive_order, load_system
-from wmr_cosim.ssp.ssd import open_ssp
+from wmr_cosim.ssp.read import open_ssp
 
 
 def max_difference(a, b):
@@ -251,8 +251,8 @@ def test_two_executions_in_one_process_do_not_interfere(paper_ssp, tmp_path):
                 e.setup()
                 e.initialize()
             for k in range(0, 200, 10):
-                ea._gauss_seidel(k, k + 10)
-                eb._gauss_seidel(k, k + 10)
+                ea.advance(k, k + 10)
+                eb.advance(k, k + 10)
         finally:
             ea.close()
             eb.close()

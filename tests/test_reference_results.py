@@ -13,7 +13,7 @@ from fmpy.cross_check.validate_vendor_repo import validate_test_fmu
 from fmpy.util import read_csv, read_ref_opt_file
 
 from wmr_cosim.components.build import COMPONENTS, fmu_path
-from wmr_cosim.components.reference import (SUFFIXES, pifc_case, read_ref_opt, reference_files,
+from wmr_cosim.components.reference import (SUFFIXES, read_ref_opt, reference_case, reference_files,
                                             write_reference_results)
 from wmr_cosim.core.pifc import MODE_LINEAR
 
@@ -57,15 +57,15 @@ def largest_difference(result, reference):
 
 def test_every_fmu_has_its_reference_files(references):
     names = sorted(p.name for p in references.iterdir())
-    expected = sorted(f"{COMPONENTS[n].module}{s}" for n in NAMES for s in SUFFIXES
-                      if not (n == "disturbance" and s == "_in.csv"))  # the disturbance has no inputs
+    expected = sorted(f"{COMPONENTS[n].model_name}{s}" for n in NAMES for s in SUFFIXES
+                      if COMPONENTS[n].inputs or s != "_in.csv")  # sources (disturbance, pedestrians): no inputs
     assert names == expected
 
 
 @pytest.mark.parametrize("name", NAMES)
 def test_files_follow_the_cross_check_rules(fmu_dir, references, tmp_path, name):
     """fmpy's validator of the cross-check repository accepts the FMU with its files."""
-    model = COMPONENTS[name].module
+    model = COMPONENTS[name].model_name
     folder = tmp_path / "fmus" / "2.0" / "cs" / "linux64" / "wmr-cosim" / "0.1.0" / model
     folder.mkdir(parents=True)
     shutil.copy(fmu_path(fmu_dir, name), folder)
@@ -92,7 +92,7 @@ def test_files_follow_the_cross_check_rules(fmu_dir, references, tmp_path, name)
 
 @pytest.mark.parametrize("name", NAMES)
 def test_fmu_reproduces_its_reference(fmu_dir, references, host, name):
-    model = COMPONENTS[name].module
+    model = COMPONENTS[name].model_name
     reference = read_csv(str(references / f"{model}_ref.csv"))
     result = simulate(host, fmu_path(fmu_dir, name), references, model, output=list(reference.dtype.names[1:]))
     assert largest_difference(result, reference) <= TOLERANCE
@@ -100,10 +100,16 @@ def test_fmu_reproduces_its_reference(fmu_dir, references, host, name):
 
 
 def test_references_exercise_the_models(references):
-    """Every output moves, and the PI-FC's error passes B_e (the fuzzy block saturates)."""
+    """Every output moves (but for people beyond n_people, standing at (0, 0) by declaration), and the
+    PI-FC's error passes B_e (the fuzzy block saturates)."""
+    walking = COMPONENTS["pedestrians"].parameter_defaults()["n_people"]
+    idle = {f"p{i}_{q}" for i in range(walking + 1, 9) for q in ("x", "y", "vx", "vy")}
     for file in references.glob("*_ref.csv"):
         reference = read_csv(str(file))
         for name in reference.dtype.names[1:]:
+            if file.name == "wmr_pedestrians_ref.csv" and name in idle:
+                assert np.ptp(reference[name]) == 0 and reference[name][0] == 0, name
+                continue
             assert np.ptp(reference[name]) > 0, (file.name, name)
     pifc = read_csv(str(references / "wmr_pifc_ref.csv"))
     assert np.abs(pifc["e"]).max() > 0.3 * 2  # B_e = 0.3 (C-1)
@@ -113,14 +119,14 @@ def test_references_exercise_the_models(references):
 
 def test_pifc_in_linear_mode_reproduces_its_reference(fmu_dir, host, tmp_path):
     """mode = 1 (linear PI (17)): the same case, the reference computed in process for that mode."""
-    for file, data in reference_files(pifc_case(mode=MODE_LINEAR)).items():
+    for file, data in reference_files(reference_case("pifc", mode=MODE_LINEAR)).items():
         (tmp_path / file).write_bytes(data)
     reference = read_csv(str(tmp_path / "wmr_pifc_ref.csv"))
     result = simulate(host, fmu_path(fmu_dir, "pifc"), tmp_path, "wmr_pifc", start_values={"mode": MODE_LINEAR},
                       output=["u", "r_f", "e"])
     assert largest_difference(result, reference) <= TOLERANCE
-    fuzzy = pifc_case().outputs[1]
-    assert max(abs(a[1] - b[1]) for a, b in zip(fuzzy, pifc_case(mode=MODE_LINEAR).outputs[1])) > 0.01  # u
+    fuzzy = reference_case("pifc").outputs[1]
+    assert max(abs(a[1] - b[1]) for a, b in zip(fuzzy, reference_case("pifc", mode=MODE_LINEAR).outputs[1])) > 0.01  # u
 
 
 def test_a_changed_parameter_is_seen(fmu_dir, references, host):
@@ -133,7 +139,8 @@ def test_a_changed_parameter_is_seen(fmu_dir, references, host):
 
 def test_files_are_rewritten_only_when_their_content_changes(references, tmp_path):
     first = write_reference_results(tmp_path)
-    assert all(r.built for r in first) and len(first) == 11
+    with_inputs = sum(1 for c in COMPONENTS.values() if c.inputs)
+    assert all(r.built for r in first) and len(first) == 2 * len(COMPONENTS) + with_inputs
     assert not any(r.built for r in write_reference_results(tmp_path))
     (tmp_path / "wmr_plant_ref.csv").write_text("stale\n")
     again = write_reference_results(tmp_path)

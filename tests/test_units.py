@@ -8,12 +8,13 @@ from lxml import etree
 from wmr_cosim.cli import main
 from wmr_cosim.components.build import fmu_path
 from wmr_cosim.components.interface import UNITS
-from wmr_cosim.components.pifc_fmu import interface as pifc_interface
+from wmr_cosim.components.registry import COMPONENTS
 from wmr_cosim.core.errors import UserError
 from wmr_cosim.orchestrator.system import load_system
 from wmr_cosim.ssp.model import Connection
 from wmr_cosim.ssp.paper_case import paper_case_structure, write_paper_case
-from wmr_cosim.ssp.ssd import open_ssp, write_ssp
+from wmr_cosim.ssp.read import open_ssp
+from wmr_cosim.ssp.write import write_ssp
 
 # Every PI-FC variable whose value is in the units of the loop it serves, C-1 (m/s) or C-2 (rad).
 IN_LOOP_UNITS = {"r", "y", "u", "r_f", "e", "k_p", "B_e", "K_P", "K_I", "B_de", "B_du"}
@@ -38,7 +39,7 @@ def test_pifc_declares_no_unit_for_what_is_in_the_loop_units(fmu_dir):
     assert {name: unit for name, unit in units.items() if unit is not None} == {
         "beta": "1", "T_sigma": "s", "h": "s", "m": "1", "n": "1", "p": "1", "lambda": "1"}
     assert defined == {"1", "s"}  # UnitDefinitions: the units used, no more
-    assert {v.name: v.unit for v in pifc_interface.VARIABLES if v.type == "Real"} == units
+    assert {v.name: v.unit for v in COMPONENTS["pifc"].variables if v.type == "Real"} == units
 
 
 def wiring(fmu_dir, tmp_path, change):

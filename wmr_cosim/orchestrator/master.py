@@ -1,4 +1,5 @@
-"""The master: fixed-step co-simulation of a loaded system, Gauss-Seidel or Jacobi.
+"""The master: fixed-step co-simulation of a loaded system, with one of the algorithms of
+:data:`~wmr_cosim.orchestrator.algorithms.ALGORITHMS` (Gauss-Seidel, Jacobi).
 
 Call order (as in libcosim's execution): :meth:`Execution.setup` instantiates every
 FMU; :meth:`Execution.initialize` sets the parameters, propagates the outputs known
@@ -6,16 +7,14 @@ in initialization mode to the inputs they feed, and leaves initialization mode;
 :meth:`Execution.run` steps to the stop time; :meth:`Execution.close` frees the FMUs.
 
 The stepping loop works on one flat array of all Real outputs (``values``).  For
-every element the value references, its input buffer, the positions its inputs take
-from ``values`` and a pointer to its slice of ``values`` are prepared once; a macro
-step is then, per element, one ``fmi2SetReal``, one ``fmi2DoStep`` and one
-``fmi2GetReal`` that writes straight into ``values``, and one copy of ``values`` into
-the preallocated result array.  Nothing is allocated and nothing looked up by name.
-
-* Gauss-Seidel: elements step in order; each reads its inputs just before it steps,
-  so it sees the outputs its predecessors produced in this macro step.
-* Jacobi: every element reads its inputs before any steps, i.e. from the previous
-  macro step.
+every element three plans are prepared once, one per phase of a macro step
+(:mod:`.algorithms`): its ``Inputs`` (value references, input buffer, the positions its
+inputs take from ``values``), its ``Step`` and its ``Outputs`` (value references and a
+pointer to its slice of ``values``).  A macro step is then, per element, one ``fmi2SetReal``,
+one ``fmi2DoStep`` and one ``fmi2GetReal`` that writes straight into ``values``, and
+one copy of ``values`` into the preallocated result array.  Nothing is allocated and
+nothing looked up by name.  What each algorithm does in a macro step is said where
+its loop is, in :data:`~wmr_cosim.orchestrator.algorithms.ALGORITHMS`.
 
 Every ``check_interval`` steps (and on any failure) the new results are scanned: a
 non-finite signal, or one beyond ``bound`` in magnitude, stops the run with an error
@@ -31,15 +30,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.errors import SimulationError, UserError
+from .algorithms import ALGORITHMS, Inputs, LoopState, Outputs, Plans, Step, Stopped
+from .compiled import CompiledLoop, loop_choice
 from .interrupt import RunInterrupted
 from .slave import FMI_FATAL, FMI_WARNING, FmiCallFailed, FmiLog, FmuSlave
 
-__all__ = ["ALGORITHMS", "Execution", "RunResult", "DEFAULT_BOUND", "STEP_TOLERANCE"]
+__all__ = ["Execution", "RunResult", "DEFAULT_BOUND", "STEP_TOLERANCE"]
 
-ALGORITHMS = ("gauss-seidel", "jacobi")
 DEFAULT_BOUND = 1e6
 STEP_TOLERANCE = 1e-9  # relative, for whole numbers of steps and sampling periods
 MAX_RESULT_BYTES = 8 * 2**30  # the result array of one run is kept in memory
+POLL_STEPS = 10  # macro steps of the compiled loop between two looks at a stop request
 
 
 @dataclass
@@ -74,7 +75,8 @@ class Execution:
     ----------
     system : LoadedSystem
     step_size, start_time, stop_time : float
-    algorithm : {'gauss-seidel', 'jacobi'}
+    algorithm : str
+        A name in :data:`~wmr_cosim.orchestrator.algorithms.ALGORITHMS`.
     order : list of str
         Stepping order (Gauss-Seidel); every element exactly once.
     bound : float
@@ -118,6 +120,7 @@ class Execution:
         self.stop_time = float(stop_time)
         self.n_steps = int(n_steps)
         self.algorithm = algorithm
+        self._loop = ALGORITHMS[algorithm].loop
         self.order = list(order)
         self.bound = float(bound)
         self.check_interval = max(1, int(check_interval))
@@ -155,22 +158,37 @@ class Execution:
         self._prepare()
 
     def _prepare(self):
+        """The three phase plans of every element, in stepping order (see the module's docstring)."""
         feeds = {link.target: link.source for link in self.system.links}
-        self._plan = []
+        inputs, steps, outputs = [], [], []
         for name in self.order:
             e = self.system.element(name)
             slave = self.slaves[name]
             variables = e.variables
-            inputs = [i for i in e.inputs if (name, i) in feeds]
-            gather = tuple((k, self._position[".".join(feeds[(name, i)])]) for k, i in enumerate(inputs))
-            n_in = len(inputs)
+            connected = [i for i in e.inputs if (name, i) in feeds]
+            gather = tuple((k, self._position[".".join(feeds[(name, i)])]) for k, i in enumerate(connected))
+            n_in = len(connected)
             n_out = len(e.outputs)
-            in_vr = (ctypes.c_uint * max(1, n_in))(*[variables[i].valueReference for i in inputs])
+            in_vr = (ctypes.c_uint * max(1, n_in))(*[variables[i].valueReference for i in connected])
             out_vr = (ctypes.c_uint * max(1, n_out))(*[variables[o].valueReference for o in e.outputs])
             in_buf = (ctypes.c_double * max(1, n_in))()
             out_ptr = ctypes.cast(ctypes.byref(self.values, 8 * self._offset[name]), ctypes.POINTER(ctypes.c_double))
-            self._plan.append((slave.fmi2SetReal, slave.fmi2DoStep, slave.fmi2GetReal, slave.component, in_vr, n_in,
-                               in_buf, gather, out_vr, n_out, out_ptr, slave))
+            comp = slave.component
+            inputs.append(Inputs(slave.fmi2SetReal, comp, in_vr, n_in, in_buf, gather, slave))
+            steps.append(Step(slave.fmi2DoStep, comp, slave))
+            outputs.append(Outputs(slave.fmi2GetReal, comp, out_vr, n_out, out_ptr, slave))
+        self._plans = Plans(elements=tuple(zip(inputs, steps, outputs)), inputs=tuple(i for i in inputs if i.n),
+                            steps=tuple(steps), outputs=tuple(outputs))
+        row = ctypes.sizeof(ctypes.c_double) * len(self.columns)
+        stopped = self.stop.is_set if self.stop is not None else _never
+        self._loop_state = LoopState(self.values, self.start_time, self.step_size, ctypes.memmove, row,
+                                     ctypes.addressof(self.values), self.data.ctypes.data, self._check, stopped)
+        # The stepping loop: the compiled one where it can be had (orchestrator/compiled.py), else Python's.
+        self.loop_kind = loop_choice()
+        self._compiled = None
+        if self.loop_kind == "compiled":
+            self._compiled = CompiledLoop(self._plans.elements, self.values, len(self.columns), self.data,
+                                          jacobi=self.algorithm == "jacobi")
 
     def initialize(self):
         """Parameters, initial values through the connections, then leave initialization mode."""
@@ -181,16 +199,18 @@ class Execution:
                 self._guard(slave.set_values, dict(e.parameters))
         # Outputs known in initialization mode (e.g. the plant's initial state) reach their inputs,
         # in stepping order, so that an element reads what its predecessors show.
-        for step in self._plan:
-            self._read_outputs(step)
-        for step in self._plan:
-            self._write_inputs(step)
-            self._read_outputs(step)
-        for name in self.order:
-            slave = self.slaves[name]
-            self._guard(slave.call, "fmi2ExitInitializationMode", slave.fmu.exitInitializationMode, user_error=True)
-        for step in self._plan:
-            self._read_outputs(step)
+        for outputs in self._plans.outputs:
+            self._read_outputs(outputs)
+        for inputs, _, outputs in self._plans.elements:
+            self._write_inputs(inputs)
+            self._read_outputs(outputs)
+        # Each element leaves initialization mode in stepping order, its inputs set from what the elements
+        # before it show once they have left it (e.g. a positioning's first estimate reaches the planner).
+        for inputs, step, outputs in self._plans.elements:
+            self._write_inputs(inputs)
+            self._guard(step.slave.call, "fmi2ExitInitializationMode", step.slave.fmu.exitInitializationMode,
+                        user_error=True)
+            self._read_outputs(outputs)
         self.data[0] = np.ctypeslib.as_array(self.values)[: len(self.columns)]
         self.parameters = self._parameters()
 
@@ -202,31 +222,30 @@ class Execution:
             out[e.name] = self._guard(self.slaves[e.name].get_values, names) if names else {}
         return out
 
-    def _write_inputs(self, step):
-        set_real, _, _, comp, in_vr, n_in, in_buf, gather, _, _, _, slave = step
-        if n_in:
+    def _write_inputs(self, inputs):
+        if inputs.n:
             values = self.values
-            for i, j in gather:
-                in_buf[i] = values[j]
-            self._status(slave, "fmi2SetReal", set_real(comp, in_vr, n_in, in_buf), None)
+            for i, j in inputs.gather:
+                inputs.buf[i] = values[j]
+            self._status(inputs.slave, "fmi2SetReal", inputs.set_real(inputs.comp, inputs.vr, inputs.n, inputs.buf),
+                         None)
 
-    def _read_outputs(self, step):
-        _, _, get_real, comp, _, _, _, _, out_vr, n_out, out_ptr, slave = step
-        if n_out:
-            self._status(slave, "fmi2GetReal", get_real(comp, out_vr, n_out, out_ptr), None)
+    def _read_outputs(self, outputs):
+        if outputs.n:
+            self._status(outputs.slave, "fmi2GetReal", outputs.get_real(outputs.comp, outputs.vr, outputs.n,
+                                                                        outputs.ptr), None)
 
     # -- the run ----------------------------------------------------------------------
 
     def run(self, progress=None):
         """Step to the stop time; ``progress(n)`` is called with the number of steps done."""
-        loop = self._gauss_seidel if self.algorithm == "gauss-seidel" else self._jacobi
         t_wall = _time.perf_counter()
         k = 0
         while k < self.n_steps:
             k_end = min(self.n_steps, k + self.check_interval)
             try:
-                loop(k, k_end)
-            except _Stopped as stopped:
+                self.advance(k, k_end)
+            except Stopped as stopped:
                 raise self.interrupted(stopped.steps + 1) from None
             except _StepFailed as failure:
                 # Keep what this macro step produced before the failure: its cause may be among it.
@@ -257,57 +276,23 @@ class Execution:
             return RunInterrupted(signum)
         return RunInterrupted(signum, float(self.times[rows - 1]), self.result(rows))
 
-    def _loop_locals(self):
-        """What a stepping loop keeps in local variables: values, plan, t0, h, the row copy, the checks."""
-        row = ctypes.sizeof(ctypes.c_double) * len(self.columns)
-        stopped = self.stop.is_set if self.stop is not None else _never
-        return (self.values, self._plan, self.start_time, self.step_size, ctypes.memmove, row,
-                ctypes.addressof(self.values), self.data.ctypes.data, self._check, stopped)
-
-    def _gauss_seidel(self, k0, k1):
-        values, plan, t0, h, memmove, row, src, dst, check, stopped = self._loop_locals()
-        for k in range(k0, k1):
-            t = t0 + k * h
-            for set_real, do_step, get_real, comp, in_vr, n_in, in_buf, gather, out_vr, n_out, out_ptr, slave in plan:
-                if n_in:
-                    for i, j in gather:
-                        in_buf[i] = values[j]
-                    status = set_real(comp, in_vr, n_in, in_buf)
-                    if status:
-                        check(k, slave, "fmi2SetReal", status)
-                status = do_step(comp, t, h, 1)
-                if status:
-                    check(k, slave, "fmi2DoStep", status)
-                status = get_real(comp, out_vr, n_out, out_ptr)
-                if status:
-                    check(k, slave, "fmi2GetReal", status)
-            memmove(dst + (k + 1) * row, src, row)
+    def advance(self, k0, k1):
+        """Macro steps ``k0`` to ``k1 - 1`` with the run's algorithm (:meth:`run` makes them all, with the checks)."""
+        if self._compiled is None:
+            self._loop(self._plans, self._loop_state, k0, k1)
+            return
+        # The compiled loop in runs of POLL_STEPS, a stop request seen between them; one already made
+        # (say by a progress callback) stops it after the next step, as the Python loop does.
+        run, t0, h, stopped = self._compiled.run, self.start_time, self.step_size, self._loop_state.stopped
+        k = k0
+        while k < k1:
+            k_end = min(k1, k + (1 if stopped() else POLL_STEPS))
+            failure = run(k, k_end, t0, h)
+            if failure is not None:
+                self._check(*failure)
+            k = k_end
             if stopped():
-                raise _Stopped(k + 1)
-
-    def _jacobi(self, k0, k1):
-        values, plan, t0, h, memmove, row, src, dst, check, stopped = self._loop_locals()
-        for k in range(k0, k1):
-            t = t0 + k * h
-            # Every element reads its inputs before any element steps: the previous step's outputs.
-            for set_real, _, _, comp, in_vr, n_in, in_buf, gather, _, _, _, slave in plan:
-                if n_in:
-                    for i, j in gather:
-                        in_buf[i] = values[j]
-                    status = set_real(comp, in_vr, n_in, in_buf)
-                    if status:
-                        check(k, slave, "fmi2SetReal", status)
-            for _, do_step, _, comp, _, _, _, _, _, _, _, slave in plan:
-                status = do_step(comp, t, h, 1)
-                if status:
-                    check(k, slave, "fmi2DoStep", status)
-            for _, _, get_real, comp, _, _, _, _, out_vr, n_out, out_ptr, slave in plan:
-                status = get_real(comp, out_vr, n_out, out_ptr)
-                if status:
-                    check(k, slave, "fmi2GetReal", status)
-            memmove(dst + (k + 1) * row, src, row)
-            if stopped():
-                raise _Stopped(k + 1)
+                raise Stopped(k)
 
     @staticmethod
     def _check(k, slave, call, status):
@@ -377,13 +362,6 @@ class Execution:
 
 def _never():
     return False
-
-
-class _Stopped(Exception):
-    """A stop request was seen after ``steps`` macro steps."""
-
-    def __init__(self, steps):
-        self.steps = steps
 
 
 class _StepFailed(Exception):
