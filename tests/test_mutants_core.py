@@ -419,3 +419,82 @@ def test_plant_parameters_hold_floats():
 ])
 def test_tuning_refuses_with_one_exact_line(build, message):
     assert _message(build) == message
+
+
+@pytest.mark.parametrize("args, why", [
+    ((4.0, 1.0, 1e300, 1e-300, 0.3), "K_I = k_c h = 1.25e-301 * 1e-300 underflows to 0, B_du with it"),
+    # h just below 2 T_c = 8 s: lambda = 2h / (2 T_c - h) = 1.8e16 and B_de = lambda B_e overflows,
+    # while B_du = (K_P lambda) B_e = 1e300 stays finite: only the check of every value refuses it.
+    ((4.0, 1.0, 1.0, math.nextafter(8.0, 0.0), 1e300), "B_de = lambda B_e overflows"),
+])
+def test_tuning_that_leaves_the_doubles_without_an_exception_is_refused(args, why):
+    with pytest.raises(ParameterError, match="are not allowed together: the tuning"):
+        pifc_tuning(*args)
+
+
+# --- state of the PI-FC and of the pedestrians -------------------------------------------------
+
+def test_pifc_state_round_trips_and_a_restored_controller_continues_like_the_original():
+    from wmr_cosim.core.pifc import PIFCParameters, PIFuzzyController
+
+    params = PIFCParameters()
+    c = PIFuzzyController(params)
+    for k in range(20):
+        c.step(0.02, 0.001 * k)
+    saved = c.get_state()
+    later = [c.step(0.02, 0.02 + 0.001 * k) for k in range(10)]
+    other = PIFuzzyController(params)
+    other.set_state(saved)
+    assert other.get_state() == saved
+    assert (other.r_f, other.e, other.u) == saved[:3]
+    assert [other.step(0.02, 0.02 + 0.001 * k) for k in range(10)] == later  # bit for bit
+
+
+def test_pedestrians_have_no_state_and_say_so():
+    from wmr_cosim.core.pedestrians import Pedestrians
+
+    walkers = Pedestrians(())
+    assert walkers.get_state() == {}
+    walkers.set_state({})
+    with pytest.raises(ValueError) as e:
+        walkers.set_state({"k": 1})
+    assert str(e.value) == "the pedestrians have no state, got {'k': 1}"
+
+
+# --- the Intelligent Space's error measures, against their definitions and the published table ---
+
+def test_tracking_errors_are_the_distances_from_the_reference_to_the_robot():
+    from types import SimpleNamespace
+
+    from wmr_cosim.core.intelligent_space import rms_tracking_error, tracking_errors
+
+    run = SimpleNamespace(signals={"planner.x_r": [3.0, 1.0, -2.0], "planner.y_r": [4.0, 1.0, 5.0],
+                                   "plant.x": [0.0, 1.0, 1.0], "plant.y": [0.0, 2.0, 1.0]})
+    assert tracking_errors(run) == [5.0, 1.0, 5.0]  # 3-4-5, (0, 1), (-3, 4)
+    assert rms_tracking_error(run) == pytest.approx(math.sqrt((25.0 + 1.0 + 25.0) / 3.0), rel=1e-15)
+
+
+def _published(point, rms, largest, estimate, diverged):
+    """A DegradationPoint against a row of docs/intelligent_space.md, each to half its last printed digit."""
+    def half_digit(text):
+        decimals = len(text.split(".")[1]) if "." in text else 0
+        return 0.5 * 10.0 ** -decimals
+    for value, text in ((point.rms_tracking_error, rms), (point.max_tracking_error, largest),
+                        (point.max_estimate_error, estimate), (point.diverged_at, diverged)):
+        if text is None:
+            continue
+        assert abs(value - float(text)) <= half_digit(text) + 1e-12, (value, text)
+
+
+def test_degradation_runs_end_where_the_published_table_says():
+    # docs/intelligent_space.md, "Degraded sensing": each of these runs diverges before 130 s, so a
+    # run to 130 s gives the table's row (the table's runs are 600 s long). The link is lost at
+    # loss_start = 100 s, the default the table uses.
+    from wmr_cosim.core.intelligent_space import sensing_degradation
+
+    rows = sensing_degradation(latencies=(80,), sigmas=(0.1,), loss_durations=(8.0,), stop_time=130.0)
+    _published(rows["latency"][80], "7.60", "21.7", "17.1", "29.2")
+    # (the table prints 5.06 m as the largest tracking error of this row; the run gives 5.0549 m)
+    _published(rows["sigma"][0.1], "1.32", None, "0.274", "21.3")
+    _published(rows["loss_hold"][8.0], "0.652", "5.03", "0.161", "121.4")
+    assert rows["loss_odometry"][8.0].diverged_at is None
