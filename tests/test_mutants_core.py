@@ -254,10 +254,11 @@ def test_disturbance_switching_tolerance_below_one_second_is_1e_9_s():
 
 # --- the plant's sub-intervals follow its fastest time constant --------------------------------
 
-@pytest.mark.parametrize("T1, T2, omega0", [(0.01, 1.0, -0.5), (1.0, 0.01, -0.5), (1.0, 1.0, 12.0)])
-def test_one_long_step_resolves_a_fast_lag_or_a_fast_turn(T1, T2, omega0):
+@pytest.mark.parametrize("T1, T2, omega0, u2, dt", [(0.01, 1.0, -0.5, 0.7, 1.0), (1.0, 0.01, -0.5, 0.7, 1.0),
+                                                    (1.0, 1.0, 12.0, 0.7, 1.0), (1.0, 1.0, 0.0, 12.0, 4.0)])
+def test_one_long_step_resolves_a_fast_lag_or_a_fast_turn(T1, T2, omega0, u2, dt):
     # A lag 100 times faster than the step, started off its equilibrium, or a turn of 12 rad/s
-    # decaying with the lag (k_p2 u2 = 0.7 rad/s): x, y integrate v cos(theta),
+    # decaying with the lag, or one the input drives towards 12 rad/s over 4 s: x, y integrate v cos(theta),
     # v sin(theta) through its fast transient. DOP853 at rtol 1e-12 is the independent reference; the
     # quadrature's error on resolved sub-intervals is ~1e-12 relative (plant.py), so 1e-9 is decisive.
     import numpy as np
@@ -267,10 +268,10 @@ def test_one_long_step_resolves_a_fast_lag_or_a_fast_turn(T1, T2, omega0):
 
     params = PlantParameters(k_p1=1.0, k_p2=1.0, T_sigma1=T1, T_sigma2=T2)
     state = PlantState(0.0, 0.0, 0.3, 0.5, 3.0, omega0)
-    inputs = (0.4, 0.7, 0.0, 0.0)
-    sol = solve_ivp(lambda t, z: plant_derivatives(z, *inputs, params), (0.0, 1.0), state,
+    inputs = (0.4, u2, 0.0, 0.0)
+    sol = solve_ivp(lambda t, z: plant_derivatives(z, *inputs, params), (0.0, dt), state,
                     method="DOP853", rtol=1e-12, atol=1e-13)
-    s = WheeledMobileRobot(params, state).advance(*inputs, 1.0)
+    s = WheeledMobileRobot(params, state).advance(*inputs, dt)
     np.testing.assert_allclose(s, sol.y[:, -1], rtol=1e-9, atol=1e-10)
 
 
@@ -498,3 +499,37 @@ def test_degradation_runs_end_where_the_published_table_says():
     _published(rows["sigma"][0.1], "1.32", None, "0.274", "21.3")
     _published(rows["loss_hold"][8.0], "0.652", "5.03", "0.161", "121.4")
     assert rows["loss_odometry"][8.0].diverged_at is None
+
+
+def test_the_pifc_starts_from_rest_with_its_outputs_at_zero():
+    # docs/cosimulation.md: e_{-1} = 0, u_{-1} = 0; the outputs before the first sample are 0,
+    # as the first row of a run records them.
+    from wmr_cosim.core.closed_loop import paper_case_setup, simulate_closed_loop
+    from wmr_cosim.core.pifc import PIFCParameters, PIFuzzyController
+
+    c = PIFuzzyController(PIFCParameters())
+    assert (c.r_f, c.e, c.u) == (0.0, 0.0, 0.0)
+    _, signals = simulate_closed_loop(paper_case_setup(), stop_time=0.1, step=0.1)
+    assert [signals[f"{e}.{v}"][0] for e in ("pifc_v", "pifc_theta") for v in ("u", "r_f", "e")] == [0.0] * 6
+
+
+def test_sampled_filter_names_its_sampling_period_when_it_refuses_it():
+    assert _message(lambda: discrete_reference_filter(1, 4.0, 1.0, 0.0)) == "h = 0 is not allowed: it must be > 0"
+    assert _message(lambda: discrete_reference_filter(0, 4.0, 1.0, -0.1)) == "h = -0.1 is not allowed: it must be > 0"
+
+
+def test_a_filter_of_three_lags_advances_each_lag_with_its_own_pole():
+    # D + sum c_i / (1 + tau_i s), zero-order hold: x_i <- a_i x_i + (1 - a_i) r, a_i = exp(-h / tau_i),
+    # output D r + sum c_i x_i (reference_filter.py), worked out here for a unit step from rest.
+    from wmr_cosim.core.reference_filter import DiscreteReferenceFilter
+
+    sections = ((0.5, 1.0), (0.3, 2.0), (0.2, 4.0))
+    f = DiscreteReferenceFilter(0.25, sections, 0.5)
+    f.reset(0.0)
+    out = [f(1.0) for _ in range(4)]
+    expected = []
+    for k in range(4):
+        expected.append(0.25 + sum(c * (1.0 - math.exp(-0.5 * k / tau)) for c, tau in sections))
+    assert out == pytest.approx(expected, rel=1e-14)
+    # the memory holds one state per lag, in the order of the sections: x_i = 1 - a_i^4 now
+    assert f.get_state() == pytest.approx([1.0 - math.exp(-0.5 * 4 / tau) for _, tau in sections], rel=1e-14)
