@@ -344,7 +344,9 @@ def test_fuzzy_block_parameters_refuse_with_one_exact_line(kwargs, message):
 def test_fuzzy_block_parameters_hold_floats_and_place_the_singletons():
     from wmr_cosim.core.fuzzy import FuzzyBlockParameters
 
-    p = FuzzyBlockParameters(B_e=1, B_de=2, B_du=10, m=0.5, n=1, p=1.5)
+    from fractions import Fraction
+
+    p = FuzzyBlockParameters(B_e=1, B_de=2, B_du=10, m=Fraction(1, 2), n=1, p=Fraction(3, 2))
     assert (p.B_e, p.B_de, p.B_du, p.m, p.n, p.p) == (1.0, 2.0, 10.0, 0.5, 1.0, 1.5)
     assert all(type(v) is float for v in (p.B_e, p.B_de, p.B_du, p.m, p.n, p.p))
     # -p, -n, -m, 0, m, n, p times B_du (Table I's seven output terms)
@@ -533,3 +535,68 @@ def test_a_filter_of_three_lags_advances_each_lag_with_its_own_pole():
     assert out == pytest.approx(expected, rel=1e-14)
     # the memory holds one state per lag, in the order of the sections: x_i = 1 - a_i^4 now
     assert f.get_state() == pytest.approx([1.0 - math.exp(-0.5 * 4 / tau) for _, tau in sections], rel=1e-14)
+
+
+def test_filter_15_names_beta_and_t_sigma_and_no_filter_is_unity():
+    from wmr_cosim.core.reference_filter import reference_filter_15, reference_filter_tf
+
+    assert _message(lambda: reference_filter_15(0.5, 1.0)) == "beta = 0.5 is not allowed: it must be > 1"
+    assert _message(lambda: reference_filter_15(4.0, -1.0)) == "T_sigma = -1 is not allowed: it must be > 0"
+    assert reference_filter_tf(0, 4.0, 1.0) == ((1.0,), (1.0,))  # H_RF = 1
+    assert reference_filter_tf(1, 4.0, 0.5) == ((1.0,), (2.0, 1.0))  # (15): 1 / (1 + beta T_sigma s)
+
+
+def test_the_outer_loop_computes_the_reference_only_as_far_as_it_is_asked():
+    # Start on the axis of the goal (0, 0) and an obstacle (1, 0) twice as strong: the field (9) at
+    # (2, 0) is -1/2 + 2/1 > 0 along x, so the reference runs away from the goal and never stops.
+    # The loop must take only the samples a step asks for (an endless reference is no error).
+    from wmr_cosim.core.planner import OuterLoop, PlannerParameters
+
+    params = PlannerParameters(x_start=2.0, y_start=0.0, x_goal=0.0, y_goal=0.0, obstacles=((1.0, 0.0, 2.0),))
+    loop = OuterLoop(params)
+    loop.initialize(2.0, 0.0, 0.0)
+    x_r, y_r, *_ = loop.step(0.0, 2.0, 0.0, 0.0)
+    assert (x_r, y_r) == (2.0, 0.0)
+    x_r, y_r, *_ = loop.step(0.1, 2.0, 0.0, 0.0)
+    assert x_r == pytest.approx(2.0 + params.speed * params.h, rel=1e-12) and y_r == 0.0
+
+
+def test_require_greater_names_the_value_and_the_bound_as_given():
+    from wmr_cosim.core.errors import require_greater
+
+    assert _message(lambda: eso_tuning(NAN, 1.0, 1.0)) == f"beta = nan {FINITE}"
+    assert _message(lambda: require_greater("b", 0.5, 0.5)) == "b = 0.5 is not allowed: it must be > 0.5"
+    assert _message(lambda: require_greater("b", 1.0, 2.0, "2 T_c")) == "b = 1 is not allowed: it must be > 2 T_c"
+    assert require_greater("b", 3, 2.0) == 3.0
+
+
+def test_the_fuzzy_block_keeps_its_parameters():
+    from wmr_cosim.core.fuzzy import FuzzyBlock, FuzzyBlockParameters
+
+    params = FuzzyBlockParameters(B_e=0.3, B_de=0.01, B_du=0.004)
+    assert FuzzyBlock(params).params is params
+
+
+def test_the_outer_loop_before_its_first_sample():
+    # OuterLoop's attributes before the first sample: the start point, v_r = 0, theta_r along the
+    # field, and e = 0 until initialize() gives it from the robot's pose.
+    from wmr_cosim.core.planner import OuterLoop, PlannerParameters
+
+    params = PlannerParameters()
+    loop = OuterLoop(params)
+    assert (loop.x_r, loop.y_r, loop.v_r, loop.e_x, loop.e_y) == (10.0, 1.0, 0.0, 0.0, 0.0)
+    loop.initialize(9.0, 3.0, 0.0)
+    assert (loop.e_x, loop.e_y) == (1.0, -2.0)
+
+
+def test_a_tracking_error_equal_to_its_bound_is_still_allowed():
+    from wmr_cosim.core.errors import TrackingError
+    from wmr_cosim.core.planner import OuterLoop, PlannerParameters
+
+    # The first reference sample is the start (10, 1); a robot at (7, -3) is 3-4-5 away: exactly 5 m.
+    loop = OuterLoop(PlannerParameters(max_tracking_error=5.0))
+    loop.initialize(7.0, -3.0, 0.0)
+    assert loop.step(0.0, 7.0, -3.0, 0.0)[4:] == (3.0, 4.0)
+    loop = OuterLoop(PlannerParameters(max_tracking_error=5.0))
+    with pytest.raises(TrackingError):
+        loop.step(0.0, 7.0, -3.000001, 0.0)  # 5.0000008 m
