@@ -6,8 +6,9 @@ Usage, from the repository root after ``mutmut run``::
 
 Reads ``mutmut results --all true`` and prints, per package, killed / survived / equivalent /
 timeouts / no tests and the score: killed (timeouts included) over the non-equivalent mutants.
-A survivor counts as equivalent when docs/mutation.md names it (``module.function__mutmut_N``
-in backquotes). The survivors not named there are listed.
+A survivor counts as equivalent when the section "### Equivalent" of docs/mutation.md names it
+(in backquotes, with or without its leading ``wmr_cosim.<package>.``). The survivors not named
+there are listed.
 """
 
 import re
@@ -16,7 +17,7 @@ import sys
 from collections import Counter, defaultdict
 from pathlib import Path
 
-PACKAGES = ("wmr_cosim.core", "wmr_cosim.ssp", "wmr_cosim.orchestrator", "wmr_cosim.design")
+PACKAGES = ("wmr_cosim.core", "wmr_cosim.figures", "wmr_cosim.design", "wmr_cosim.ssp", "wmr_cosim.orchestrator")
 
 
 def package_of(name):
@@ -25,7 +26,9 @@ def package_of(name):
 
 def main(argv):
     doc = Path(argv[0] if argv else "docs/mutation.md")
-    named = set(re.findall(r"`([\w.ǁ]+__mutmut_\d+)`", doc.read_text(encoding="utf-8"))) if doc.exists() else set()
+    text = doc.read_text(encoding="utf-8") if doc.exists() else ""
+    section = text.partition("### Equivalent")[2].partition("\n### ")[0]
+    named = set(re.findall(r"`([\w.ǁ]+__mutmut_\d+)`", section))
     out = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"], capture_output=True,
                          text=True, check=True).stdout
     counts = defaultdict(Counter)
@@ -34,7 +37,7 @@ def main(argv):
         name, sep, status = line.strip().rpartition(": ")
         if not sep or "__mutmut_" not in name:
             continue
-        if status == "survived" and name in named:
+        if status == "survived" and any(name == n or name.endswith("." + n) for n in named):
             status = "equivalent"
         elif status in ("survived", "no tests"):
             unexplained.append(f"{name}: {status}")
@@ -43,9 +46,9 @@ def main(argv):
     for package, c in sorted(counts.items()):
         killed = c["killed"] + c["timeout"]
         live = c["survived"] + c["no tests"] + c["suspicious"]
-        score = killed / (killed + live) if killed + live else 1.0
+        score = f"{killed / (killed + live):.1%}" if killed + live else "-"
         print(f"{package:<24} {c['killed']:>7} {c['survived']:>8} {c['equivalent']:>7} {c['timeout']:>7} "
-              f"{c['no tests']:>8} {score:>7.1%}")
+              f"{c['no tests']:>8} {score:>7}")
         if c["not checked"]:
             print(f"{'':<24} ({c['not checked']} not checked)")
     for line in unexplained:

@@ -600,3 +600,36 @@ def test_a_tracking_error_equal_to_its_bound_is_still_allowed():
     loop = OuterLoop(PlannerParameters(max_tracking_error=5.0))
     with pytest.raises(TrackingError):
         loop.step(0.0, 7.0, -3.000001, 0.0)  # 5.0000008 m
+
+
+@pytest.mark.parametrize("start, goal", [
+    ((10.0, 1.0), (5.0, 1.0)),   # same y, 5 m apart
+    ((10.0, 1.0), (10.0, 6.0)),  # same x
+    ((0.0, 0.0), (1e-6, 0.0)),   # exactly the least distance allowed
+])
+def test_a_goal_apart_from_the_start_is_allowed_on_either_axis(start, goal):
+    from wmr_cosim.core.planner import PlannerParameters
+
+    p = PlannerParameters(x_start=start[0], y_start=start[1], x_goal=goal[0], y_goal=goal[1], obstacles=())
+    assert (p.x_goal, p.y_goal) == goal
+
+
+@pytest.mark.parametrize("start", [(1.0, 0.0), (-4.0, 5.0)])  # on the goal's x, on its y
+def test_the_reference_reaches_the_goal_only_when_near_it_in_the_plane(start):
+    from wmr_cosim.core.potential_field import ReferenceTrajectory, Source
+
+    goal = (1.0, 5.0)
+    ref = ReferenceTrajectory([Source(*goal, -1.0)], start, goal, speed=1.0, h=0.1)
+    assert not ref.at_goal
+    x, y = ref.advance()  # 0.1 m straight towards the goal, the only source
+    distance = math.hypot(goal[0] - start[0], goal[1] - start[1])
+    assert math.hypot(goal[0] - x, goal[1] - y) == pytest.approx(distance - 0.1, rel=1e-12)
+    assert not ref.at_goal
+
+
+def test_a_reference_that_starts_on_the_goal_is_there_from_the_start():
+    from wmr_cosim.core.potential_field import ReferenceTrajectory, Source, reference_trajectory
+
+    goal = Source(1.0, 5.0, -1.0)
+    assert ReferenceTrajectory([goal], (1.0, 5.0), (1.0, 5.0), speed=1.0, h=0.1).at_goal
+    assert reference_trajectory([goal], (1.0, 5.0), (1.0, 5.0), speed=1.0, h=0.1) == ([1.0], [5.0], True)
