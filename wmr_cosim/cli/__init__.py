@@ -24,7 +24,7 @@ EXIT_SIMULATION = 3
 EXIT_INTERRUPTED = 130  # 128 + SIGINT; SIGTERM gives 143 and SIGHUP 129 (wmr_cosim.orchestrator.interrupt)
 
 # Subcommand modules, each with ``add_commands(subparsers)``.
-_COMMAND_MODULES = ("build", "run", "design", "validate")
+_COMMAND_MODULES = ("build", "run", "design", "validate", "sweep")
 
 
 class ArgumentParser(argparse.ArgumentParser):

@@ -51,6 +51,11 @@ SINGULARITY_DISTANCE = 1e-6
 
 _TWO_PI = 2.0 * math.pi
 
+# Off-line references kept in a process (:meth:`OuterLoop.precompute`), the most recent ones; the
+# paper case's is 9 620 samples, 150 kB.
+PRECOMPUTED_CACHE = 4
+_PRECOMPUTED = {}
+
 
 def nearest_branch(angle, near):
     """``angle`` shifted by a multiple of 2 pi to lie within pi of ``near``."""
@@ -162,8 +167,28 @@ class OuterLoop:
         self.theta_r = nearest_branch(self.theta_r, theta)
 
     def precompute(self, n_samples=MAX_PRECOMPUTED):
-        """Compute the reference off-line, as the paper does: up to ``n_samples`` samples or the goal."""
-        self._extend(min(n_samples, MAX_PRECOMPUTED))
+        """Compute the reference off-line, as the paper does: up to ``n_samples`` samples or the goal.
+
+        The samples depend on the field, the start, the goal, the speed and h alone: a loop made
+        with the same ones (a parameter sweep over anything else, in one process) takes a copy of
+        the samples computed before, and the reference's end state, instead of computing them
+        again: the same numbers to the bit.
+        """
+        n = min(n_samples, MAX_PRECOMPUTED)
+        p = self.params
+        # repr tells -0.0 from 0.0, which equality does not
+        key = repr((p.sources, p.x_start, p.y_start, p.x_goal, p.y_goal, p.speed, p.h, n))
+        ref = self.reference
+        done = _PRECOMPUTED.pop(key, None)
+        if done is None:
+            self._extend(n)
+            done = (array("d", self._xs), array("d", self._ys), ref.x, ref.y, ref.at_goal, ref.stalled)
+        else:
+            self._xs, self._ys = array("d", done[0]), array("d", done[1])
+            ref.x, ref.y, ref.at_goal, ref.stalled = done[2:]
+        _PRECOMPUTED[key] = done  # the most recent last
+        while len(_PRECOMPUTED) > PRECOMPUTED_CACHE:
+            del _PRECOMPUTED[next(iter(_PRECOMPUTED))]
 
     def _extend(self, k):
         """Make sure sample k exists unless the reference has stopped (goal or stagnation point)."""

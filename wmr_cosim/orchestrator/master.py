@@ -172,11 +172,14 @@ class Execution:
             self._plan.append((slave.fmi2SetReal, slave.fmi2DoStep, slave.fmi2GetReal, slave.component, in_vr, n_in,
                                in_buf, gather, out_vr, n_out, out_ptr, slave))
 
-    def initialize(self):
-        """Parameters, initial values through the connections, then leave initialization mode."""
+    def initialize(self, entered=False):
+        """Parameters, initial values through the connections, then leave initialization mode.
+
+        ``entered``: the FMUs are in initialization mode already (:meth:`restart`)."""
         for e in self.system.elements:
             slave = self.slaves[e.name]
-            self._guard(slave.call, "fmi2EnterInitializationMode", slave.fmu.enterInitializationMode)
+            if not entered:
+                self._guard(slave.call, "fmi2EnterInitializationMode", slave.fmu.enterInitializationMode)
             if e.parameters:
                 self._guard(slave.set_values, dict(e.parameters))
         # Outputs known in initialization mode (e.g. the plant's initial state) reach their inputs,
@@ -193,6 +196,32 @@ class Execution:
             self._read_outputs(step)
         self.data[0] = np.ctypeslib.as_array(self.values)[: len(self.columns)]
         self.parameters = self._parameters()
+
+    # -- running again with other parameters ----------------------------------------------
+
+    def keep_start(self):
+        """After :meth:`setup`: enter initialization mode and keep every FMU's state there.
+
+        :meth:`restart` then runs the system again, with the elements' parameters as they are
+        then, on the same instances: a state taken in initialization mode holds every variable
+        at its start value and makes parameters settable again (docs/cosimulation.md, FMU state).
+        """
+        self._start_states = {}
+        for e in self.system.elements:
+            slave = self.slaves[e.name]
+            self._guard(slave.call, "fmi2EnterInitializationMode", slave.fmu.enterInitializationMode)
+            self._start_states[e.name] = self._guard(slave.call, "fmi2GetFMUstate", slave.fmu.getFMUstate)
+
+    def restart(self):
+        """Every FMU back to the state :meth:`keep_start` kept, the results cleared, then :meth:`initialize`
+        with the elements' current parameters; :meth:`run` follows."""
+        for name, state in self._start_states.items():
+            slave = self.slaves[name]
+            self._guard(slave.call, "fmi2SetFMUstate", slave.fmu.setFMUstate, state)
+        self._checked = 0
+        self.data.fill(0.0)
+        self.wall_time_s = float("nan")
+        self.initialize(entered=True)
 
     def _parameters(self):
         out = {}
@@ -371,6 +400,11 @@ class Execution:
         )
 
     def close(self):
+        for name, state in getattr(self, "_start_states", {}).items():
+            slave = self.slaves[name]
+            if slave.instantiated and not slave.fatal:
+                slave.fmu.freeFMUstate(state)
+        self._start_states = {}
         for slave in self.slaves.values():
             slave.close()
 

@@ -1,0 +1,459 @@
+"""Running a sweep: the table of runs, handed out to Dask workers, gathered into ``sweep.csv``.
+
+:func:`sweep` checks everything it can in this process first (the SSP, every swept name
+and value, the settings, the output folder), then starts a local Dask cluster of worker
+processes (one thread each: every FMU call holds the GIL) or connects to a scheduler, and
+keeps a bounded number of batches of runs in flight.  Each finished row is appended to
+``sweep.csv`` at once; at the end, or when the sweep is stopped, the file is rewritten in
+the order of the runs (atomically), so that the same plan gives the same bytes whatever the
+number of workers and the order rows came back in.  ``--resume`` reads the rows of an earlier
+sweep of the same plan into the table and runs only the others.  Ctrl-C (or SIGTERM, SIGHUP)
+cancels what is in flight, keeps the finished rows and closes the cluster it started.
+"""
+
+import contextlib
+import csv
+import difflib
+import hashlib
+import json
+import math
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+from ..core.errors import UserError
+from ..fileio import atomic_write, ensure_output_dir, write_json
+from ..orchestrator.interrupt import RunInterrupted
+from ..orchestrator.master import DEFAULT_BOUND, Execution
+from ..orchestrator.simulate import resolve_settings
+from ..orchestrator.system import SETTABLE, load_system, parse_value
+from ..ssp.ssd import open_ssp
+from .metrics import metric_columns
+from .plan import Axis, Draw, make_plan, parse_grid, parse_monte_carlo, parse_range
+from .worker import STATUSES, RunConfig, run_batch
+
+__all__ = ["sweep", "read_sweep_csv", "SWEEP_CSV", "SWEEP_JSON", "SweepInterrupted"]
+
+SWEEP_CSV = "sweep.csv"
+SWEEP_JSON = "sweep.json"
+_FORMAT = "wmr-cosim sweep 1"
+
+
+class SweepInterrupted(RunInterrupted):
+    """A sweep stopped by a signal; ``table`` holds the rows finished (also in ``sweep.csv``) of ``total``."""
+
+    def __init__(self, interrupt, table, total):
+        super().__init__(getattr(interrupt, "signum", signal.SIGINT))
+        self.table = table
+        self.total = total
+
+
+def _items(values, parse, kind):
+    """Axes or draws from strings (the CLI's form) or from a mapping name -> values/spec."""
+    if isinstance(values, dict):
+        out = []
+        for name, v in values.items():
+            if kind == "grid":
+                out.append(Axis(name, tuple(v), "grid"))
+            elif kind == "range":
+                out.append(parse_range(f"{name}={':'.join(str(x) for x in v)}"))
+            else:
+                out.append(Draw(name, *v) if isinstance(v, tuple) else parse_monte_carlo(f"{name}={v}"))
+        return out
+    return [parse(v) for v in values]
+
+
+class _Checker:
+    """The system as the client loads it: converts and checks swept values before anything runs."""
+
+    def __init__(self, system):
+        self.system = system
+
+    def variable(self, name, option):
+        element_name, _, var_name = name.partition(".")
+        element = self.system.element(element_name)
+        var = element.variables.get(var_name)
+        if var is None:
+            settable = [n for n, v in element.variables.items() if v.causality in SETTABLE]
+            close = difflib.get_close_matches(var_name, settable, n=1)
+            raise UserError(f"{option} {name}: {element_name} has no parameter '{var_name}'"
+                            + (f" (did you mean '{close[0]}'?)" if close else ""))
+        if var.causality not in SETTABLE:
+            raise UserError(f"{option} {name}: {name} is a {var.causality}, not a parameter")
+        if var_name == "h" and element_name in self.system.sampling_periods():
+            raise UserError(f"{option} {name}: the sampling period cannot be swept (the communication step is "
+                            "the same for every run); give --set {name}=... and --step instead")
+        if var.type not in ("Real", "Integer", "Enumeration", "Boolean"):
+            raise UserError(f"{option} {name}: a {var.type} parameter cannot be swept")
+        return element, var
+
+    def convert(self, name, value, option):
+        element, var = self.variable(name, option)
+        if isinstance(value, str):
+            return parse_value(var, value, f"{option} {name}")
+        if var.type == "Real":
+            return float(value)
+        if var.type == "Boolean" or float(value) != round(float(value)):
+            raise UserError(f"{option} {name}: {var.name} is {var.type}; {value!r} is not one of its values")
+        return parse_value(var, str(int(round(float(value)))), f"{option} {name}")
+
+    def nominal(self, name):
+        element, var = self.variable(name, "--monte-carlo")
+        if var.type != "Real":
+            raise UserError(f"--monte-carlo {name}: {var.name} is {var.type}; only Real parameters are drawn")
+        return float(element.parameters.get(var.name, var.start))
+
+
+def _digest(path):
+    path = Path(path)
+    if path.is_dir():
+        return None
+    with open(path, "rb") as f:
+        return hashlib.file_digest(f, "sha256").hexdigest()
+
+
+def _format(value):
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def read_sweep_csv(path):
+    """``sweep.csv`` as a DataFrame indexed by run; floats read back bit for bit, a cut last line dropped."""
+    import pandas as pd
+
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    if text and not text.endswith("\n"):  # a writer killed in the middle of a row
+        text = text[: text.rfind("\n") + 1]
+    import io
+
+    table = pd.read_csv(io.StringIO(text), keep_default_na=False, na_values=["nan"], float_precision="round_trip",
+                        dtype={"status": str, "reason": str})
+    table["reason"] = table["reason"].fillna("")
+    return table.set_index("run")
+
+
+class _Table:
+    """The rows of the sweep: appended to ``sweep.csv`` as they come, rewritten in run order at the end."""
+
+    def __init__(self, out, columns, plan_table, kept):
+        self.out = out
+        self.columns = columns
+        self.plan = plan_table
+        self.rows = dict(kept)  # run -> row dict
+        self._file = None
+        if out is not None:
+            self.rewrite()
+            self._file = open(out / SWEEP_CSV, "a", encoding="utf-8", newline="")
+            self._writer = csv.writer(self._file, lineterminator="\n")
+
+    def add(self, run, status, reason, metrics):
+        row = {name: _number(self.plan.at[run, name]) for name in self.plan.columns}
+        row.update(status=status, reason=reason)
+        for name in self.columns[len(self.plan.columns) + 3:]:
+            row[name] = float(metrics.get(name, math.nan))
+        self.rows[run] = row
+        if self._file is not None:
+            self._writer.writerow([_format(run)] + [_format(row[c]) for c in self.columns[1:]])
+            self._file.flush()
+
+    def rewrite(self):
+        """``sweep.csv`` with every finished row, in run order (atomically)."""
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+        with atomic_write(self.out / SWEEP_CSV, "w", encoding="utf-8", newline="") as f:
+            writer = csv.writer(f, lineterminator="\n")
+            writer.writerow(self.columns)
+            for run in sorted(self.rows):
+                row = self.rows[run]
+                writer.writerow([_format(run)] + [_format(row[c]) for c in self.columns[1:]])
+
+    def frame(self):
+        import pandas as pd
+
+        runs = sorted(self.rows)
+        table = pd.DataFrame([self.rows[r] for r in runs], index=pd.Index(runs, name="run"),
+                             columns=self.columns[1:])
+        return table
+
+    def close(self):
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+def _number(value):
+    """A NumPy scalar as the Python number it holds (ints stay ints)."""
+    return value.item() if hasattr(value, "item") else value
+
+
+def _kept_rows(out, plan, columns, spec):
+    """The rows of an earlier sweep of the same plan in ``out`` (``--resume``)."""
+    record = out / SWEEP_JSON
+    if not record.is_file() or not (out / SWEEP_CSV).is_file():
+        return {}
+    try:
+        earlier = json.loads(record.read_text(encoding="utf-8"))["plan"]
+    except (OSError, ValueError, KeyError, TypeError):
+        raise UserError(f"--resume: {record} is not readable: remove it or use another --out") from None
+    if earlier != spec:
+        differs = sorted(k for k in set(spec) | set(earlier) if spec.get(k) != earlier.get(k))
+        raise UserError(f"--resume: {out} holds another sweep ({', '.join(differs)} differ): use another --out, "
+                        "or run without --resume to start over")
+    try:
+        table = read_sweep_csv(out / SWEEP_CSV)
+    except Exception as e:
+        raise UserError(f"--resume: {out / SWEEP_CSV} is not readable ({' '.join(str(e).split())})") from None
+    if list(table.columns) != columns[1:]:
+        raise UserError(f"--resume: the columns of {out / SWEEP_CSV} are not those of this sweep")
+    kept = {}
+    for run, row in table.iterrows():
+        if run not in plan.index or row["status"] not in STATUSES:
+            continue
+        if all(_same(row[name], plan.at[run, name]) for name in plan.columns):
+            kept[int(run)] = {c: _number(row[c]) for c in columns[1:]}
+    return kept
+
+
+def _same(a, b):
+    a, b = _number(a), _number(b)
+    return repr(float(a)) == repr(float(b))
+
+
+def _batches(items, size):
+    for i in range(0, len(items), size):
+        yield items[i:i + size]
+
+
+class _Executor:
+    """Where batches run: Dask (a local cluster or a scheduler), or this process (``scheduler="synchronous"``)."""
+
+    def __init__(self, scheduler, workers, say):
+        self.client = self.cluster = None
+        self._own_client = True
+        self.synchronous = scheduler == "synchronous"
+        if self.synchronous:
+            self.workers = 1
+            return
+        import logging
+
+        from distributed import Client, LocalCluster
+
+        if scheduler is None:
+            n = workers or os.cpu_count() or 1
+            with _sigint_ignored():  # the workers inherit it: Ctrl-C reaches this process alone
+                self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                            dashboard_address=":0", silence_logs=logging.ERROR)
+            self.client = Client(self.cluster)
+            say(f"local Dask cluster of {n} worker process{'es' if n > 1 else ''}, dashboard "
+                f"{self.client.dashboard_link}")
+        else:
+            from distributed import Client as _Client
+
+            try:
+                self.client = scheduler if isinstance(scheduler, _Client) else Client(scheduler, timeout="10s")
+            except (OSError, TimeoutError) as e:
+                raise UserError(f"--scheduler {scheduler}: cannot connect ({' '.join(str(e).split())})") from None
+            say(f"Dask scheduler {self.client.scheduler.address}, dashboard {self.client.dashboard_link}")
+        self._own_client = not (scheduler is not None and not isinstance(scheduler, str))
+        try:
+            self.client.wait_for_workers(1, timeout=60)
+        except TimeoutError:
+            self.close()
+            raise UserError(f"--scheduler {scheduler}: no worker joined within 60 s") from None
+        self.workers = max(1, len(self.client.nthreads()))  # worker processes: one run at a time in each
+
+    def run(self, config, batches, on_rows, inflight):
+        if self.synchronous:
+            for batch in batches:
+                on_rows(run_batch(config, batch))
+            return
+        from distributed import as_completed
+
+        pending = iter(batches)
+        futures = as_completed()
+        self._futures = futures
+        for batch in pending:
+            futures.add(self.client.submit(run_batch, config, batch, pure=False))
+            if futures.count() >= inflight:
+                break
+        for future in futures:
+            rows = future.result()
+            future.release()
+            on_rows(rows)
+            batch = next(pending, None)
+            if batch is not None:
+                futures.add(self.client.submit(run_batch, config, batch, pure=False))
+
+    def cancel(self):
+        futures = getattr(self, "_futures", None)
+        if futures is not None and self.client is not None:
+            try:
+                self.client.cancel(list(futures.futures), force=True)
+            except Exception:  # the scheduler is gone already
+                pass
+
+    def close(self):
+        if self.client is not None and self._own_client:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while worker processes start, so that they ignore it too.
+
+    A terminal's Ctrl-C goes to every process of the foreground group, the workers too;
+    Python keeps SIGINT ignored in a process started with it ignored.  The sweep stops
+    its workers itself (cancelling their tasks, closing the cluster) and keeps the rows.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=0, stop_time=None, step_size=None,
+          algorithm=None, order=None, overrides=(), bound=DEFAULT_BOUND, workers=None, scheduler=None, resume=False,
+          batch_size=None, plots=True, worst=5, progress=None, say=None, limits=None):
+    """Run the system in ``ssp`` over a table of parameter values; return the table of results.
+
+    Parameters
+    ----------
+    ssp : path
+        An .ssp archive, a folder with SystemStructure.ssd, or an .ssd file; every Dask worker
+        must reach it at this path.
+    out : path, optional
+        Folder for ``sweep.csv``, ``sweep.json`` and the figures; None: nothing is written.
+    grid, ranges, monte_carlo : sequence of str, or dict
+        ``"element.param=v1,v2"``, ``"element.param=start:stop:count"``,
+        ``"element.param=normal:0.1"`` (or ``uniform:0.1``), as on the command line; or dicts
+        ``{"element.param": [v1, v2]}``, ``{"element.param": (start, stop, count)}``,
+        ``{"element.param": ("normal", 0.1)}``.
+    samples, seed : int
+        Monte Carlo samples and the seed of their draws.
+    stop_time, step_size, algorithm, order, overrides, bound, limits
+        As for :func:`wmr_cosim.orchestrator.simulate_ssp`; ``overrides`` apply to every run.
+    workers : int, optional
+        Worker processes of the local cluster (default: one per core).
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler's address (or a client): run there instead of a local cluster;
+        ``"synchronous"``: run everything in this process, one run after the other.
+    resume : bool
+        Keep the rows of an earlier sweep of the same plan in ``out`` and run only the others.
+    batch_size : int, optional
+        Runs per Dask task (default: a few, so that each worker has several tasks in flight).
+    plots : bool
+        Write the figures into ``out`` (:mod:`.plots`).
+    progress : callable, optional
+        ``progress(done, total)`` after every batch.
+    say : callable, optional
+        Where to print what the sweep does (default: nothing).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run (index ``run``): the swept parameters, ``status`` (ok, diverged,
+        failed), ``reason``, then the metrics (:mod:`.metrics`).
+
+    Raises
+    ------
+    UserError
+        Bad input, before any run.
+    SweepInterrupted
+        Stopped by a signal; the rows finished are in ``table`` and in ``sweep.csv``.
+    """
+    say = say or (lambda *a: None)
+    for option, value in (("--workers", workers), ("--batch", batch_size)):
+        if value is not None and not value >= 1:
+            raise UserError(f"{option} {value}: must be a whole number >= 1")
+    axes = _items(grid, parse_grid, "grid") + _items(ranges, parse_range, "range")
+    draws = _items(monte_carlo, parse_monte_carlo, "monte-carlo")
+    order = tuple(order) if order else None
+    config = RunConfig(str(Path(ssp).resolve()), stop_time, step_size, algorithm, order, tuple(overrides),
+                       float(bound), limits)
+    with open_ssp(ssp, limits) as package:
+        system = load_system(package)
+        for assignment in overrides:
+            system.set_parameter(assignment)
+        settings = resolve_settings(system, stop_time, step_size, algorithm, list(order) if order else None)
+        Execution(system, settings.step_size, settings.start_time, settings.stop_time, settings.algorithm,
+                  settings.order, bound=bound)  # checks the settings as a run would
+        checker = _Checker(system)
+        plan = make_plan(axes, draws, samples, int(seed), checker.convert, checker.nominal)
+        models = {e.name: e.model_name for e in system.elements}
+        links = [(".".join(link.source), ".".join(link.target)) for link in system.links]
+    columns = ["run", *plan.table.columns, "status", "reason", *metric_columns(models, links)]
+    spec = {"format": _FORMAT, "ssp": config.ssp, "ssp_sha256": _digest(ssp), "stop_time": settings.stop_time,
+            "step_size": settings.step_size, "algorithm": settings.algorithm, "order": settings.order,
+            "overrides": list(overrides), "bound": float(bound),
+            "grid": [[a.name, [_number(v) for v in a.values]] for a in axes if a.kind == "grid"],
+            "range": [[a.name, list(a.values)] for a in axes if a.kind == "range"],
+            "monte_carlo": [[d.name, d.distribution, d.spread] for d in draws], "samples": plan.samples,
+            "seed": plan.seed if draws else None, "runs": len(plan.table)}
+    if out is not None:
+        from .plots import FIGURES
+
+        out = ensure_output_dir(out, (SWEEP_CSV, SWEEP_JSON, *FIGURES)) or Path(out)
+    kept = _kept_rows(out, plan.table, columns, spec) if (resume and out is not None) else {}
+    if out is not None:
+        write_json(out / SWEEP_JSON, {"plan": spec, "status": "running"})
+    table = _Table(out, columns, plan.table, kept)
+    todo = [(int(run), {name: _number(plan.table.at[run, name]) for name in plan.table.columns})
+            for run in plan.table.index if int(run) not in kept]
+    total = len(plan.table)
+    say(f"{config.ssp}: {total} runs of {settings.stop_time - settings.start_time:g} s"
+        + (f", {len(kept)} kept from the earlier sweep" if kept else ""))
+    t0 = time.perf_counter()
+    executor = None
+    try:
+        executor = _Executor(scheduler, workers, say) if todo else None
+        if executor is not None:
+            size = batch_size or max(1, min(8, len(todo) // (8 * executor.workers)))
+
+            def on_rows(rows):
+                for run, status, reason, metrics, _ in rows:
+                    table.add(run, status, reason, metrics)
+                if progress is not None:
+                    progress(len(table.rows), total)
+
+            if progress is not None:
+                progress(len(table.rows), total)
+            executor.run(config, list(_batches(todo, size)), on_rows, inflight=4 * executor.workers)
+    except KeyboardInterrupt as interrupt:
+        if executor is not None:
+            executor.cancel()
+        table.close()
+        if out is not None:
+            table.rewrite()
+            write_json(out / SWEEP_JSON, {"plan": spec, "status": "interrupted",
+                                          "finished": len(table.rows), "of": total})
+        raise SweepInterrupted(interrupt, table.frame(), total) from None
+    finally:
+        table.close()
+        if executor is not None:
+            executor.close()
+    wall = time.perf_counter() - t0
+    frame = table.frame()
+    if out is not None:
+        table.rewrite()
+        counts = {s: int((frame["status"] == s).sum()) for s in STATUSES}
+        write_json(out / SWEEP_JSON, {"plan": spec, "status": "done", "finished": len(frame), "of": total,
+                                      "statuses": counts, "wall_time_s": wall, "runs_run": len(todo),
+                                      "runs_per_s": len(todo) / wall if todo and wall > 0 else None,
+                                      "workers": executor.workers if executor is not None else 0})
+        if plots:
+            from .plots import write_figures
+
+            written = write_figures(frame, plan, config, out, worst=worst)
+            say("wrote " + ", ".join(str(p) for p in [out / SWEEP_CSV, out / SWEEP_JSON, *written]))
+    return frame
