@@ -18,6 +18,7 @@ import hashlib
 import json
 import math
 import os
+import re
 import signal
 import threading
 import time
@@ -39,6 +40,7 @@ __all__ = ["sweep", "read_sweep_csv", "SWEEP_CSV", "SWEEP_JSON", "SweepInterrupt
 SWEEP_CSV = "sweep.csv"
 SWEEP_JSON = "sweep.json"
 _FORMAT = "wmr-cosim sweep 1"
+_INTEGER = re.compile(r"-?[0-9]+")
 
 
 class SweepInterrupted(RunInterrupted):
@@ -73,7 +75,10 @@ class _Checker:
 
     def variable(self, name, option):
         element_name, _, var_name = name.partition(".")
-        element = self.system.element(element_name)
+        try:
+            element = self.system.element(element_name)
+        except UserError as e:
+            raise UserError(f"{option} {name}: {e}") from None
         var = element.variables.get(var_name)
         if var is None:
             settable = [n for n, v in element.variables.items() if v.causality in SETTABLE]
@@ -81,10 +86,11 @@ class _Checker:
             raise UserError(f"{option} {name}: {element_name} has no parameter '{var_name}'"
                             + (f" (did you mean '{close[0]}'?)" if close else ""))
         if var.causality not in SETTABLE:
-            raise UserError(f"{option} {name}: {name} is a {var.causality}, not a parameter")
+            raise UserError(f"{option} {name}: {name} is {'an' if var.causality[0] in 'aeiou' else 'a'} "
+                            f"{var.causality}, not a parameter")
         if var_name == "h" and element_name in self.system.sampling_periods():
             raise UserError(f"{option} {name}: the sampling period cannot be swept (the communication step is "
-                            "the same for every run); give --set {name}=... and --step instead")
+                            f"the same for every run); give --set {name}=... and --step instead")
         if var.type not in ("Real", "Integer", "Enumeration", "Boolean"):
             raise UserError(f"{option} {name}: a {var.type} parameter cannot be swept")
         return element, var
@@ -121,18 +127,29 @@ def _format(value):
 
 
 def read_sweep_csv(path):
-    """``sweep.csv`` as a DataFrame indexed by run; floats read back bit for bit, a cut last line dropped."""
+    """``sweep.csv`` as a DataFrame indexed by run, floats read back bit for bit; a cut last line is dropped."""
     import pandas as pd
 
-    path = Path(path)
-    text = path.read_text(encoding="utf-8")
+    with open(path, encoding="utf-8", newline="") as f:
+        text = f.read()
     if text and not text.endswith("\n"):  # a writer killed in the middle of a row
         text = text[: text.rfind("\n") + 1]
-    import io
-
-    table = pd.read_csv(io.StringIO(text), keep_default_na=False, na_values=["nan"], float_precision="round_trip",
-                        dtype={"status": str, "reason": str})
-    table["reason"] = table["reason"].fillna("")
+    rows = list(csv.reader(text.splitlines()))
+    if not rows or rows[0][:1] != ["run"] or "status" not in rows[0] or "reason" not in rows[0]:
+        raise ValueError("no header run, ..., status, reason, ...")
+    header, body = rows[0], rows[1:]
+    if any(len(row) != len(header) for row in body):
+        raise ValueError("a row has another number of fields than the header")
+    columns = {}
+    for j, name in enumerate(header):
+        texts = [row[j] for row in body]
+        if name in ("status", "reason"):
+            columns[name] = texts
+        elif all(_INTEGER.fullmatch(t) for t in texts):
+            columns[name] = [int(t) for t in texts]
+        else:
+            columns[name] = [float(t) for t in texts]  # Python's float() is correctly rounded: repr round-trips
+    table = pd.DataFrame(columns, columns=header)
     return table.set_index("run")
 
 
@@ -267,10 +284,10 @@ class _Executor:
             raise UserError(f"--scheduler {scheduler}: no worker joined within 60 s") from None
         self.workers = max(1, len(self.client.nthreads()))  # worker processes: one run at a time in each
 
-    def run(self, config, batches, on_rows, inflight):
+    def run(self, config, batches, on_rows, inflight, full=False):
         if self.synchronous:
             for batch in batches:
-                on_rows(run_batch(config, batch))
+                on_rows(run_batch(config, batch, full))
             return
         from distributed import as_completed
 
@@ -278,7 +295,7 @@ class _Executor:
         futures = as_completed()
         self._futures = futures
         for batch in pending:
-            futures.add(self.client.submit(run_batch, config, batch, pure=False))
+            futures.add(self.client.submit(run_batch, config, batch, full, pure=False))
             if futures.count() >= inflight:
                 break
         for future in futures:
@@ -287,7 +304,7 @@ class _Executor:
             on_rows(rows)
             batch = next(pending, None)
             if batch is not None:
-                futures.add(self.client.submit(run_batch, config, batch, pure=False))
+                futures.add(self.client.submit(run_batch, config, batch, full, pure=False))
 
     def cancel(self):
         futures = getattr(self, "_futures", None)
@@ -324,7 +341,7 @@ def _sigint_ignored():
 
 def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=0, stop_time=None, step_size=None,
           algorithm=None, order=None, overrides=(), bound=DEFAULT_BOUND, workers=None, scheduler=None, resume=False,
-          batch_size=None, plots=True, worst=5, progress=None, say=None, limits=None):
+          batch_size=None, plots=True, worst=5, progress=None, say=None, limits=None, full_results=False):
     """Run the system in ``ssp`` over a table of parameter values; return the table of results.
 
     Parameters
@@ -358,6 +375,9 @@ def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=
         ``progress(done, total)`` after every batch.
     say : callable, optional
         Where to print what the sweep does (default: nothing).
+    full_results : bool
+        Also return every run's full results (a RunResult, the rows so far for a run that
+        failed) in a column ``result`` (not written to ``sweep.csv``).
 
     Returns
     -------
@@ -415,20 +435,23 @@ def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=
         + (f", {len(kept)} kept from the earlier sweep" if kept else ""))
     t0 = time.perf_counter()
     executor = None
+    results = {}
     try:
         executor = _Executor(scheduler, workers, say) if todo else None
         if executor is not None:
             size = batch_size or max(1, min(8, len(todo) // (8 * executor.workers)))
 
             def on_rows(rows):
-                for run, status, reason, metrics, _ in rows:
+                for run, status, reason, metrics, result in rows:
                     table.add(run, status, reason, metrics)
+                    if full_results:
+                        results[run] = result
                 if progress is not None:
                     progress(len(table.rows), total)
 
             if progress is not None:
                 progress(len(table.rows), total)
-            executor.run(config, list(_batches(todo, size)), on_rows, inflight=4 * executor.workers)
+            executor.run(config, list(_batches(todo, size)), on_rows, 4 * executor.workers, full_results)
     except KeyboardInterrupt as interrupt:
         if executor is not None:
             executor.cancel()
@@ -444,6 +467,8 @@ def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=
             executor.close()
     wall = time.perf_counter() - t0
     frame = table.frame()
+    if full_results:
+        frame["result"] = [results.get(run) for run in frame.index]
     if out is not None:
         table.rewrite()
         counts = {s: int((frame["status"] == s).sum()) for s in STATUSES}

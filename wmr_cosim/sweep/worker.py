@@ -16,6 +16,7 @@ time per process (a lock): the FMUs are Python behind pythonfmu, and two runs in
 of one process corrupted its heap now and then (docs/cosimulation.md).
 """
 
+import atexit
 import copy
 import threading
 from dataclasses import dataclass
@@ -148,6 +149,10 @@ def forget_runners():
     with _LOCK:
         while _RUNNERS:
             _RUNNERS.popitem()[1].close()
+
+
+# Instances left to the interpreter's exit would be torn down with it, under pythonfmu's feet.
+atexit.register(forget_runners)
 
 
 def run_batch(config, runs, full=False):
