@@ -133,7 +133,7 @@ def worst_runs(table, count):
 
 
 def worst_figure(results, nominal):
-    """The runs ``results`` ({run: RunResult}) drawn over ``nominal`` (a RunResult)."""
+    """The runs ``results`` ({label: RunResult}) drawn over ``nominal`` (a RunResult)."""
     models = nominal.models
     plant = next((e for e, m in models.items() if m == "wmr_plant"), None)
     planner = next((e for e, m in models.items() if m == "wmr_planner"), None)
@@ -146,8 +146,8 @@ def worst_figure(results, nominal):
         return None
     fig, axes = new_figure(1, len(panels), width=6.0 * len(panels), height=5.0)
     for ax, panel in zip(axes[0], panels):
-        for k, (label, r, style) in enumerate([("nominal", nominal, dict(color="black", lw=2.0))]
-                                              + [(f"run {run}", res, dict(lw=1.0, color=f"C{j}"))
+        for k, (label, r, style) in enumerate([("nominal", nominal, dict(color="black", lw=2.5, zorder=1))]
+                                              + [(run, res, dict(lw=1.0, color=f"C{j}", zorder=2))
                                                  for j, (run, res) in enumerate(results.items())]):
             if panel == "path":
                 ax.plot(r.signal(f"{plant}.x"), r.signal(f"{plant}.y"), label=label, **style)
@@ -192,9 +192,12 @@ def write_figures(table, plan, config, out, worst=5):
         nominal = _rerun(config, {})
         results = {}
         for run in worst_runs(table, worst):
-            result = _rerun(config, {n: plan.table.at[run, n].item() for n in plan.table.columns})
+            assignments = {n: plan.table.at[run, n].item() for n in plan.table.columns}
+            result = _rerun(config, assignments)
             if result is not None:
-                results[run] = result
+                status = table.at[run, "status"]
+                results[f"run {run} ({status}): " + ", ".join(f"{n} = {v:.4g}" for n, v in assignments.items())] = \
+                    result
         if nominal is not None:
             fig = worst_figure(results, nominal)
             if fig is not None:
