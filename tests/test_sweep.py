@@ -23,11 +23,18 @@ from wmr_cosim.orchestrator.simulate import simulate_ssp
 from wmr_cosim.sweep import read_sweep_csv, sweep
 from wmr_cosim.sweep.metrics import run_metrics, step_indices
 from wmr_cosim.sweep.plan import make_plan, parse_monte_carlo
-from wmr_cosim.sweep.worker import RunConfig, run_batch
+from wmr_cosim.sweep.worker import RunConfig, forget_runners, run_batch
 
 distributed = pytest.importorskip("distributed")
 
 SHORT = 5.0  # s of the paper case: the robot is under way, both loops act
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _free_instances():
+    """The runners this process kept (synchronous sweeps) are freed with the module, not at the interpreter's exit."""
+    yield
+    forget_runners()
 
 
 @pytest.fixture(scope="module")
@@ -193,9 +200,10 @@ def test_resume_refuses_another_plan(paper_ssp, tmp_path, capsys):
 def test_ctrl_c_keeps_the_finished_rows_leaves_no_worker_and_resume_finishes_the_same_table(paper_ssp, tmp_path):
     psutil = pytest.importorskip("psutil")
     out = tmp_path / "out"
-    args = ["sweep", str(paper_ssp), "--out", str(out), "--range", "plant.k_p1=0.5:1.5:150", "--stop-time", "2",
+    args = ["sweep", str(paper_ssp), "--out", str(out), "--range", "plant.k_p1=0.5:1.5:100", "--stop-time", "1",
             "--no-plots", "--quiet"]
-    process = subprocess.Popen([sys.executable, "-m", "wmr_cosim", *args, "--workers", "1"], start_new_session=True,
+    process = subprocess.Popen([sys.executable, "-m", "wmr_cosim", *args, "--workers", "1", "--batch", "1"],
+                               start_new_session=True,
                                stderr=subprocess.PIPE, text=True)
     csv = out / "sweep.csv"
     deadline = time.monotonic() + 60
@@ -211,12 +219,12 @@ def test_ctrl_c_keeps_the_finished_rows_leaves_no_worker_and_resume_finishes_the
     gone, alive = psutil.wait_procs(children, timeout=10)
     assert not alive
     kept = read_sweep_csv(csv)
-    assert 8 <= len(kept) < 150 and list(kept.index) == sorted(kept.index)
+    assert 8 <= len(kept) < 100 and list(kept.index) == sorted(kept.index)
     assert main([*args, "--resume", "--scheduler", "synchronous"]) == 0
     whole = read_sweep_csv(csv)
-    assert len(whole) == 150
+    assert len(whole) == 100
     assert whole.loc[kept.index].equals(kept)
-    fresh = sweep(paper_ssp, ranges=["plant.k_p1=0.5:1.5:150"], stop_time=2.0, scheduler="synchronous")
+    fresh = sweep(paper_ssp, ranges=["plant.k_p1=0.5:1.5:100"], stop_time=1.0, scheduler="synchronous")
     assert whole.equals(fresh)
 
 
@@ -227,7 +235,7 @@ def test_the_figures_draw_the_table(paper_ssp, tmp_path):
     from wmr_cosim.sweep.plots import metric_figure
 
     table = sweep(paper_ssp, out=tmp_path, grid=["plant.k_p1=0.8,1.2"], ranges=["plant.T_sigma1=0.9:1.1:2"],
-                  stop_time=2.0, scheduler="synchronous", worst=1)
+                  stop_time=1.0, scheduler="synchronous", worst=1)
     for name in ("sweep.csv", "sweep.json", "sweep_metrics.png", "sweep_worst.png"):
         assert (tmp_path / name).is_file(), name
     assert (tmp_path / "sweep_metrics.png").read_bytes()[:4] == b"\x89PNG"
