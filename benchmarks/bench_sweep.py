@@ -14,7 +14,9 @@ off-line reference does not depend on):
   computes its off-line reference every time (what the cache saves);
 * ``dask N``: :func:`wmr_cosim.sweep.sweep` on a local cluster of N = 1 and 2 worker
   processes, timed after a warm-up sweep on the same cluster (every worker has loaded the
-  system): runs per second, and per run and worker the time beyond the loop.
+  system): runs per second; and from ``sweep.json`` the time a run took in its worker and its
+  stepping loop alone, so the overhead per run in the worker (reset, parameters,
+  initialization, metrics) and in all (with Dask's dispatch and the client's table).
 
 Each figure is the median of ``--repeat`` tries (one try per cluster size).  The machine's
 other load moves them; the ratios of one invocation are what to compare.  Figures go to
@@ -88,18 +90,27 @@ def main(argv=None):
             try:
                 common = dict(stop_time=T, scheduler=client, plots=False)
                 sweep(ssp, ranges=[f"plant.k_p1=0.9:1.1:{4 * workers}"], batch_size=1, **common)  # warm-up
-                rates = []
+                rates, in_worker, loop = [], [], []
                 for r in range(args.repeat):
+                    out = os.path.join(folder, f"sweep{workers}_{r}")
                     t0 = time.perf_counter()
-                    sweep(ssp, ranges=[f"plant.k_p1={0.9 + 0.01 * r}:1.1:{n * workers}"], **common)
+                    sweep(ssp, out=out, ranges=[f"plant.k_p1={0.9 + 0.01 * r}:1.1:{n * workers}"], **common)
                     rates.append(n * workers / (time.perf_counter() - t0))
+                    with open(os.path.join(out, "sweep.json")) as f:
+                        record = json.load(f)
+                    in_worker.append(record["worker_s_per_run"])
+                    loop.append(record["loop_s_per_run"])
             finally:
                 client.close()
                 cluster.close()
             report[f"dask{workers}_runs_per_s"] = statistics.median(rates)
+            report[f"dask{workers}_worker_s_per_run"] = statistics.median(in_worker)
+            report[f"dask{workers}_loop_s_per_run"] = statistics.median(loop)
         per_run_1 = 1.0 / report["dask1_runs_per_s"]
         report["speedup_2_over_1"] = report["dask2_runs_per_s"] / report["dask1_runs_per_s"]
-        report["dask1_overhead_over_loop"] = (per_run_1 - report["loop_s"]) / report["loop_s"]
+        loop_1 = report["dask1_loop_s_per_run"]
+        report["dask1_overhead_in_worker"] = (report["dask1_worker_s_per_run"] - loop_1) / loop_1
+        report["dask1_overhead_over_loop"] = (per_run_1 - loop_1) / loop_1
         report["dask1_over_bare"] = per_run_1 / report["bare_s"]
     if args.json:
         print(json.dumps(report))
@@ -111,9 +122,11 @@ def main(argv=None):
           f"{report['loop_s'] * ms:.1f} ms")
     print(f"sweep runner, reset between runs:   {report['reset_s'] * ms:7.1f} ms/run")
     print(f"  the same, new planner path each run: {report['reset_new_path_s'] * ms:7.1f} ms/run")
-    print(f"Dask, 1 worker:  {report['dask1_runs_per_s']:6.2f} runs/s ({per_run_1 * ms:.1f} ms/run; "
-          f"{100 * report['dask1_overhead_over_loop']:.0f} % beyond the loop; "
-          f"{report['dask1_over_bare']:.2f} x a bare simulate_ssp)")
+    print(f"Dask, 1 worker:  {report['dask1_runs_per_s']:6.2f} runs/s ({per_run_1 * ms:.1f} ms/run, "
+          f"{report['dask1_over_bare']:.2f} x a bare simulate_ssp); in the worker "
+          f"{report['dask1_worker_s_per_run'] * ms:.1f} ms/run, of which the loop {loop_1 * ms:.1f} ms: "
+          f"{100 * report['dask1_overhead_in_worker']:.0f} % beyond the loop in the worker, "
+          f"{100 * report['dask1_overhead_over_loop']:.0f} % in all")
     print(f"Dask, 2 workers: {report['dask2_runs_per_s']:6.2f} runs/s (x {report['speedup_2_over_1']:.2f})")
 
 

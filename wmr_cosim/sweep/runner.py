@@ -161,6 +161,8 @@ class _Table:
         self.columns = columns
         self.plan = plan_table
         self.rows = dict(kept)  # run -> row dict
+        self.run_s = []  # the worker's time of each run made here, and of its loop (finished runs)
+        self.loop_s = []
         self._file = None
         if out is not None:
             self.rewrite()
@@ -173,6 +175,10 @@ class _Table:
         for name in self.columns[len(self.plan.columns) + 3:]:
             row[name] = float(metrics.get(name, math.nan))
         self.rows[run] = row
+        if "_run_s" in metrics:
+            self.run_s.append(metrics["_run_s"])
+            if status == "ok":
+                self.loop_s.append(metrics["_loop_s"])
         if self._file is not None:
             self._writer.writerow([_format(run)] + [_format(row[c]) for c in self.columns[1:]])
             self._file.flush()
@@ -234,6 +240,10 @@ def _kept_rows(out, plan, columns, spec):
         if all(_same(row[name], plan.at[run, name]) for name in plan.columns):
             kept[int(run)] = {c: _number(row[c]) for c in columns[1:]}
     return kept
+
+
+def _mean(values):
+    return sum(values) / len(values) if values else None
 
 
 def _same(a, b):
@@ -475,6 +485,7 @@ def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=
         write_json(out / SWEEP_JSON, {"plan": spec, "status": "done", "finished": len(frame), "of": total,
                                       "statuses": counts, "wall_time_s": wall, "runs_run": len(todo),
                                       "runs_per_s": len(todo) / wall if todo and wall > 0 else None,
+                                      "worker_s_per_run": _mean(table.run_s), "loop_s_per_run": _mean(table.loop_s),
                                       "workers": executor.workers if executor is not None else 0})
         if plots:
             from .plots import write_figures

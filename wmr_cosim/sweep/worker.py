@@ -19,6 +19,7 @@ of one process corrupted its heap now and then (docs/cosimulation.md).
 import atexit
 import copy
 import threading
+import time
 from dataclasses import dataclass
 
 from ..core.errors import SimulationError, UserError
@@ -158,7 +159,9 @@ atexit.register(forget_runners)
 def run_batch(config, runs, full=False):
     """Run ``runs`` (a sequence of (run number, {"element.parameter": value})) of ``config``.
 
-    Returns one ``(run, status, reason, metrics, result)`` per run; ``result`` is None unless ``full``.
+    Returns one ``(run, status, reason, metrics, result)`` per run; ``result`` is None unless ``full``;
+    ``metrics`` also has ``_run_s`` (the run's time in here, reset and metrics included) and
+    ``_loop_s`` (its stepping loop alone; NaN for a run that did not finish).
     A system that cannot be loaded at all makes every run of the batch a failed row.
     """
     rows = []
@@ -169,6 +172,10 @@ def run_batch(config, runs, full=False):
             except (UserError, SimulationError) as e:
                 rows.append((run, "failed", _one_line(e), {}, None))
                 continue
+            t0 = time.perf_counter()
             status, reason, metrics, result = runner.run(assignments, full)
+            # What the run cost in here, and its stepping loop alone: for sweep.json, not for the table.
+            metrics["_run_s"] = time.perf_counter() - t0
+            metrics["_loop_s"] = runner.execution.wall_time_s
             rows.append((run, status, reason, metrics, result))
     return rows
