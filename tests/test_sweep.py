@@ -188,6 +188,19 @@ def test_bad_input_is_one_line_and_exit_2(paper_ssp, tmp_path, capsys, args, mes
     assert status == 2 and len(err.strip().splitlines()) == 1 and message in err, err
 
 
+def test_help_and_an_existing_scheduler(paper_ssp, client, tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["sweep", "--help"])
+    assert exit_.value.code == 0 and "usage: wmr-cosim sweep" in capsys.readouterr().out
+    status = main(["sweep", str(paper_ssp), "--out", str(tmp_path), "--grid", "pifc_v.beta=3,5", "--stop-time", "1",
+                   "--scheduler", client.scheduler.address, "--no-plots"])
+    err = capsys.readouterr().err
+    assert status == 0 and f"Dask scheduler {client.scheduler.address}" in err and "2 runs: 2 ok" in err, err
+    assert main(["sweep", str(paper_ssp), "--out", str(tmp_path), "--grid", "pifc_v.beta=3", "--stop-time", "1",
+                 "--scheduler", "nonsense"]) == 2
+    assert capsys.readouterr().err.strip().endswith("missing port number in address 'nonsense')")
+
+
 def test_resume_refuses_another_plan(paper_ssp, tmp_path, capsys):
     out = str(tmp_path / "out")
     common = ["sweep", str(paper_ssp), "--out", out, "--stop-time", "1", "--scheduler", "synchronous", "--quiet",

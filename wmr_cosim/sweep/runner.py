@@ -283,7 +283,7 @@ class _Executor:
 
             try:
                 self.client = scheduler if isinstance(scheduler, _Client) else Client(scheduler, timeout="10s")
-            except (OSError, TimeoutError) as e:
+            except (OSError, TimeoutError, ValueError) as e:  # refused, unreachable, or not an address
                 raise UserError(f"--scheduler {scheduler}: cannot connect ({' '.join(str(e).split())})") from None
             say(f"Dask scheduler {self.client.scheduler.address}, dashboard {self.client.dashboard_link}")
         self._own_client = not (scheduler is not None and not isinstance(scheduler, str))
@@ -441,7 +441,7 @@ def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=
     todo = [(int(run), {name: _number(plan.table.at[run, name]) for name in plan.table.columns})
             for run in plan.table.index if int(run) not in kept]
     total = len(plan.table)
-    say(f"{config.ssp}: {total} runs of {settings.stop_time - settings.start_time:g} s"
+    say(f"{config.ssp}: {total} run{'s' if total != 1 else ''} of {settings.stop_time - settings.start_time:g} s"
         + (f", {len(kept)} kept from the earlier sweep" if kept else ""))
     t0 = time.perf_counter()
     executor = None
