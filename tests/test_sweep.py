@@ -1,18 +1,16 @@
-"""Parameter sweeps: the plan, the reset between runs, the rows, Dask workers, resuming, the k_p link.
+"""Parameter sweeps: the plan, the reset between runs, the rows, the command line, resuming, the k_p link.
 
-Most runs here are the paper case cut short; the process boundary is tested on one local
-cluster of two worker processes started once for the module, the rest runs in this process
-(``scheduler="synchronous"``), where the same worker code runs the same way.
+The runs are the paper case cut short, in this process (``scheduler="synchronous"``), where the
+worker code runs as in a Dask worker; the process boundary is in tests/test_sweep_dask.py, and
+the local cluster of the command line in the Ctrl-C test (a process of its own).
 """
 
-import gc
 import math
 import os
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,28 +21,13 @@ from wmr_cosim.orchestrator.simulate import simulate_ssp
 from wmr_cosim.sweep import read_sweep_csv, sweep
 from wmr_cosim.sweep.metrics import run_metrics, step_indices
 from wmr_cosim.sweep.plan import make_plan, parse_monte_carlo
-from wmr_cosim.sweep.worker import RunConfig, forget_runners, run_batch
-
-distributed = pytest.importorskip("distributed")
-
-SHORT = 5.0  # s of the paper case: the robot is under way, both loops act
-
+from wmr_cosim.sweep.worker import forget_runners
 
 @pytest.fixture(scope="module", autouse=True)
 def _free_instances():
     """The runners this process kept (synchronous sweeps) are freed with the module, not at the interpreter's exit."""
     yield
     forget_runners()
-
-
-@pytest.fixture(scope="module")
-def client():
-    """Two worker processes, one thread each, as ``wmr-cosim sweep --workers 2`` starts them."""
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
-    client = distributed.Client(cluster)
-    yield client
-    client.close()
-    cluster.close()
 
 
 # -- the plan -----------------------------------------------------------------------------------
@@ -130,45 +113,6 @@ def test_the_planner_keeps_its_reference_for_unchanged_path_parameters_bit_for_b
     assert samples(speed=0.03) != first and len(_PRECOMPUTED) == 2
 
 
-# -- Dask -----------------------------------------------------------------------------------------
-
-
-def test_the_same_seed_gives_the_same_table_on_one_process_and_on_two_workers(paper_ssp, client, tmp_path):
-    common = dict(monte_carlo=["plant.k_p1=normal:0.1", "plant.T_sigma2=uniform:0.2"], samples=12, seed=3,
-                  stop_time=SHORT, plots=False)
-    one = sweep(paper_ssp, out=tmp_path / "one", scheduler="synchronous", **common)
-    two = sweep(paper_ssp, out=tmp_path / "two", scheduler=client, batch_size=1, **common)
-    assert (tmp_path / "one" / "sweep.csv").read_bytes() == (tmp_path / "two" / "sweep.csv").read_bytes()
-    assert one.equals(two) and (one["status"] == "ok").all()
-    assert read_sweep_csv(tmp_path / "two" / "sweep.csv").equals(two)  # floats read back bit for bit
-    assert len(set(one["effort_v"])) == 12  # every run its own
-
-
-def test_300_runs_in_one_worker_leave_less_than_8_kB_each(paper_ssp, client):
-    """Resident size of the worker (after a collection), over 300 runs in 30 tasks after 50 warm-up runs."""
-    worker = list(client.nthreads())[0]
-    config = RunConfig(str(paper_ssp), stop_time=0.2,
-                       overrides=("planner.x_goal=9.8", "planner.y_goal=1.2"))
-
-    def runs(start, n):
-        futures = [client.submit(run_batch, config, [(k, {"plant.k_p1": 1.0 + 1e-4 * k}) for k in range(i, i + 10)],
-                                 pure=False, workers=[worker]) for i in range(start, start + n, 10)]
-        rows = [row for f in futures for row in f.result()]
-        assert [r[1] for r in rows] == ["ok"] * n, rows[:1]
-
-    runs(0, 50)
-    before = client.run(_resident, workers=[worker])[worker]
-    runs(1000, 300)
-    after = client.run(_resident, workers=[worker])[worker]
-    assert (after - before) / 300 < 8 * 1024, (after - before) / 300
-
-
-def _resident():
-    gc.collect()
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
-
-
 # -- the command line -----------------------------------------------------------------------------
 
 
@@ -186,19 +130,6 @@ def test_bad_input_is_one_line_and_exit_2(paper_ssp, tmp_path, capsys, args, mes
     status = main(["sweep", str(paper_ssp), "--out", str(tmp_path / "out"), "--stop-time", "1", *args])
     err = capsys.readouterr().err
     assert status == 2 and len(err.strip().splitlines()) == 1 and message in err, err
-
-
-def test_help_and_an_existing_scheduler(paper_ssp, client, tmp_path, capsys):
-    with pytest.raises(SystemExit) as exit_:
-        main(["sweep", "--help"])
-    assert exit_.value.code == 0 and "usage: wmr-cosim sweep" in capsys.readouterr().out
-    status = main(["sweep", str(paper_ssp), "--out", str(tmp_path), "--grid", "pifc_v.beta=3,5", "--stop-time", "1",
-                   "--scheduler", client.scheduler.address, "--no-plots"])
-    err = capsys.readouterr().err
-    assert status == 0 and f"Dask scheduler {client.scheduler.address}" in err and "2 runs: 2 ok" in err, err
-    assert main(["sweep", str(paper_ssp), "--out", str(tmp_path), "--grid", "pifc_v.beta=3", "--stop-time", "1",
-                 "--scheduler", "nonsense"]) == 2
-    assert capsys.readouterr().err.strip().endswith("missing port number in address 'nonsense')")
 
 
 def test_resume_refuses_another_plan(paper_ssp, tmp_path, capsys):

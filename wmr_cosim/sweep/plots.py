@@ -8,7 +8,8 @@
 * ``sweep_worst.png``: the worst runs (failed or diverged first, earliest end first, then by
   largest tracking error) over the nominal run (no swept parameter changed): the path and the
   tracking error, or the controlled variables of a system without planner.  These runs are
-  made again in this process, with their full results: a run depends on its parameters alone.
+  made again where the sweep ran (:func:`~.runner.sweep`), with their full results: a run
+  depends on its parameters alone.
 """
 
 import math
@@ -17,7 +18,6 @@ import numpy as np
 
 from ..design.output import new_figure, save_figure
 from .metrics import TRACKING_COLUMNS, loops
-from .worker import _LOCK, runner_for
 
 __all__ = ["FIGURES", "write_figures", "metric_figure", "distribution_figures", "worst_figure", "worst_runs"]
 
@@ -170,36 +170,24 @@ def worst_figure(results, nominal):
     return fig
 
 
-def _rerun(config, assignments):
-    with _LOCK:
-        return runner_for(config).run(assignments, full=True)[3]
+def write_figures(table, plan, out, reruns=None):
+    """Write the figures that fit the sweep into ``out``; return their paths.
 
-
-def write_figures(table, plan, config, out, worst=5):
-    """Write the figures that fit the sweep into ``out``; return their paths."""
-    parameters = plan.parameters
+    ``reruns``: ``(nominal, {label: result})``, the nominal run and the worst runs made again with
+    their full results (``sweep_worst.png``), or None.
+    """
     written = []
     if plan.axes:
         fig = metric_figure(table, [a.name for a in plan.axes])
         if fig is not None:
             written.append(save_figure(out / FIGURES[0], fig))
     if plan.draws:
-        figures = distribution_figures(table, parameters)
+        figures = distribution_figures(table, plan.parameters)
         for name, fig in zip(FIGURES[1:3], figures):
             if fig is not None:
                 written.append(save_figure(out / name, fig))
-    if worst:
-        nominal = _rerun(config, {})
-        results = {}
-        for run in worst_runs(table, worst):
-            assignments = {n: plan.table.at[run, n].item() for n in plan.table.columns}
-            result = _rerun(config, assignments)
-            if result is not None:
-                status = table.at[run, "status"]
-                results[f"run {run} ({status}): " + ", ".join(f"{n} = {v:.4g}" for n, v in assignments.items())] = \
-                    result
-        if nominal is not None:
-            fig = worst_figure(results, nominal)
-            if fig is not None:
-                written.append(save_figure(out / FIGURES[3], fig))
+    if reruns is not None and reruns[0] is not None:
+        fig = worst_figure(reruns[1], reruns[0])
+        if fig is not None:
+            written.append(save_figure(out / FIGURES[3], fig))
     return written

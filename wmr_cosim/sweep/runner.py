@@ -242,6 +242,22 @@ def _kept_rows(out, plan, columns, spec):
     return kept
 
 
+def _rerun_worst(executor, config, frame, plan, count):
+    """The nominal run and the ``count`` worst runs again, with full results: ``(nominal, {label: result})``."""
+    from .plots import worst_runs
+
+    chosen = worst_runs(frame, count)
+    batch = [(-1, {})] + [(run, {n: _number(plan.table.at[run, n]) for n in plan.table.columns}) for run in chosen]
+    rows = executor.call(config, batch) if executor is not None else run_batch(config, batch, True)
+    results = {}
+    for (run, assignments), (_, _, _, _, result) in zip(batch[1:], rows[1:]):
+        if result is not None:
+            label = f"run {run} ({frame.at[run, 'status']}): " + ", ".join(f"{n} = {v:.4g}" for n, v in
+                                                                          assignments.items())
+            results[label] = result
+    return rows[0][4], results
+
+
 def _mean(values):
     return sum(values) / len(values) if values else None
 
@@ -315,6 +331,12 @@ class _Executor:
             batch = next(pending, None)
             if batch is not None:
                 futures.add(self.client.submit(run_batch, config, batch, full, pure=False))
+
+    def call(self, config, batch):
+        """One batch with full results, where the sweep's runs ran; returns its rows."""
+        if self.synchronous:
+            return run_batch(config, batch, True)
+        return self.client.submit(run_batch, config, batch, True, pure=False).result()
 
     def cancel(self):
         futures = getattr(self, "_futures", None)
@@ -462,6 +484,12 @@ def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=
             if progress is not None:
                 progress(len(table.rows), total)
             executor.run(config, list(_batches(todo, size)), on_rows, 4 * executor.workers, full_results)
+        wall = time.perf_counter() - t0
+        frame = table.frame()
+        # The worst runs are made again with their full results where the others ran: on Dask, the
+        # client process runs no FMU (beside a client's threads the FMUs' heap was corrupted now and then).
+        reruns = _rerun_worst(executor, config, frame, plan, worst) if (out is not None and plots and worst) \
+            else None
     except KeyboardInterrupt as interrupt:
         if executor is not None:
             executor.cancel()
@@ -475,8 +503,6 @@ def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=
         table.close()
         if executor is not None:
             executor.close()
-    wall = time.perf_counter() - t0
-    frame = table.frame()
     if full_results:
         frame["result"] = [results.get(run) for run in frame.index]
     if out is not None:
@@ -490,6 +516,6 @@ def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=
         if plots:
             from .plots import write_figures
 
-            written = write_figures(frame, plan, config, out, worst=worst)
+            written = write_figures(frame, plan, out, reruns)
             say("wrote " + ", ".join(str(p) for p in [out / SWEEP_CSV, out / SWEEP_JSON, *written]))
     return frame
