@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from ..design.output import new_figure, save_figure
+from ..fileio import atomic_write
 from .metrics import TRACKING_COLUMNS, loops
 
 __all__ = ["FIGURES", "write_figures", "metric_figure", "distribution_figures", "worst_figure", "worst_runs"]
@@ -28,6 +28,21 @@ _LABELS = {
     "max_tracking_error": "largest tracking error (m)",
     "rms_tracking_error": "rms tracking error (m)",
 }
+
+
+def new_figure(rows, cols, width, height):
+    """A bare figure (the Agg canvas, no pyplot state) with a grid of axes: ``(fig, axes)``."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), layout="constrained")
+    return fig, fig.subplots(rows, cols, squeeze=False)
+
+
+def save_figure(path, fig):
+    """``fig`` as a PNG file at ``path``, written atomically; returns the path."""
+    with atomic_write(path, "wb") as f:
+        fig.savefig(f, format="png", dpi=120)
+    return path
 
 
 def _label(name):

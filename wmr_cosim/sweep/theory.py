@@ -23,9 +23,9 @@ import numpy as np
 
 from ..components.build import fmu_path
 from ..core import paper_case
-from ..design.output import new_figure, save_figure
 from ..design.sensitivity import NominalLoop, sensitivity_response
 from ..ssp.systems import SystemDeclaration, write_system
+from .plots import new_figure, save_figure
 from .runner import sweep
 
 __all__ = ["KP_LOOP", "KpSensitivity", "kp_sensitivity", "plot_kp_sensitivity"]
