@@ -81,11 +81,11 @@ def sweep(args):
     from ..orchestrator.interrupt import StopSignals
 
     # SIGINT, SIGTERM and SIGHUP stop the sweep: what is in flight is cancelled, the finished rows are kept.
-    with StopSignals((signal.SIGINT, signal.SIGTERM, signal.SIGHUP)):
-        return _sweep(args)
+    with StopSignals((signal.SIGINT, signal.SIGTERM, signal.SIGHUP)) as stop:
+        return _sweep(args, stop)
 
 
-def _sweep(args):
+def _sweep(args, stop):
     from ..fileio import ensure_output_dir
     from ..orchestrator.master import DEFAULT_BOUND
     from ..sweep import SweepInterrupted
@@ -107,7 +107,8 @@ def _sweep(args):
                           algorithm=args.algorithm, order=order, overrides=args.overrides,
                           bound=args.bound if args.bound is not None else DEFAULT_BOUND, workers=args.workers,
                           scheduler=args.scheduler, resume=args.resume, batch_size=args.batch,
-                          plots=not args.no_plots, worst=args.worst, progress=progress, say=say, limits=limits)
+                          plots=not args.no_plots, worst=args.worst, progress=progress, say=say, limits=limits,
+                          stop=stop)
     except SweepInterrupted as e:
         close_progress()
         print(f"wmr-cosim sweep: interrupted ({e.signal_name}): {len(e.table)} of {e.total} runs finished, kept in "

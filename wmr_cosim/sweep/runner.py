@@ -26,7 +26,7 @@ from pathlib import Path
 
 from ..core.errors import UserError
 from ..fileio import atomic_write, ensure_output_dir, write_json
-from ..orchestrator.interrupt import RunInterrupted
+from ..orchestrator.interrupt import RunInterrupted, StopSignals, deferring
 from ..orchestrator.master import DEFAULT_BOUND, Execution
 from ..orchestrator.simulate import resolve_settings
 from ..orchestrator.system import SETTABLE, load_system, parse_value
@@ -242,13 +242,18 @@ def _kept_rows(out, plan, columns, spec):
     return kept
 
 
-def _rerun_worst(executor, config, frame, plan, count):
+def _check(stop):
+    if stop.is_set():
+        raise RunInterrupted(stop.signum or signal.SIGINT)
+
+
+def _rerun_worst(executor, config, frame, plan, count, stop):
     """The nominal run and the ``count`` worst runs again, with full results: ``(nominal, {label: result})``."""
     from .plots import worst_runs
 
     chosen = worst_runs(frame, count)
     batch = [(-1, {})] + [(run, {n: _number(plan.table.at[run, n]) for n in plan.table.columns}) for run in chosen]
-    rows = executor.call(config, batch) if executor is not None else run_batch(config, batch, True)
+    rows = executor.call(config, batch, stop) if executor is not None else run_batch(config, batch, True)
     results = {}
     for (run, assignments), (_, _, _, _, result) in zip(batch[1:], rows[1:]):
         if result is not None:
@@ -310,39 +315,63 @@ class _Executor:
             raise UserError(f"--scheduler {scheduler}: no worker joined within 60 s") from None
         self.workers = max(1, len(self.client.nthreads()))  # worker processes: one run at a time in each
 
-    def run(self, config, batches, on_rows, inflight, full=False):
+    def run(self, config, batches, on_rows, inflight, full, stop):
+        """Run ``batches``, at most ``inflight`` at a time, handing each one's rows to ``on_rows``.
+
+        ``stop`` is looked at between batches (and every quarter second while waiting for one): a
+        signal must not land inside Dask's own calls (its event loop then logs errors) nor inside an
+        FMU (a failed call), so while this runs a signal only sets ``stop`` (:mod:`..orchestrator.interrupt`).
+        """
         if self.synchronous:
             for batch in batches:
+                _check(stop)
                 on_rows(run_batch(config, batch, full))
             return
-        from distributed import as_completed
+        from distributed import wait
 
         pending = iter(batches)
-        futures = as_completed()
-        self._futures = futures
+        self._futures = futures = set()
         for batch in pending:
             futures.add(self.client.submit(run_batch, config, batch, full, pure=False))
-            if futures.count() >= inflight:
+            if len(futures) >= inflight:
                 break
-        for future in futures:
-            rows = future.result()
-            future.release()
-            on_rows(rows)
-            batch = next(pending, None)
-            if batch is not None:
-                futures.add(self.client.submit(run_batch, config, batch, full, pure=False))
+        while futures:
+            _check(stop)
+            try:
+                done = wait(list(futures), timeout=0.25, return_when="FIRST_COMPLETED").done
+            except TimeoutError:
+                continue
+            for future in done:
+                futures.discard(future)
+                rows = future.result()
+                future.release()
+                on_rows(rows)
+                batch = next(pending, None)
+                if batch is not None:
+                    futures.add(self.client.submit(run_batch, config, batch, full, pure=False))
 
-    def call(self, config, batch):
+    def call(self, config, batch, stop):
         """One batch with full results, where the sweep's runs ran; returns its rows."""
+        _check(stop)
         if self.synchronous:
             return run_batch(config, batch, True)
-        return self.client.submit(run_batch, config, batch, True, pure=False).result()
+        from distributed import wait
+
+        future = self.client.submit(run_batch, config, batch, True, pure=False)
+        self._futures = {future}
+        while True:
+            _check(stop)
+            try:
+                wait([future], timeout=0.25)
+            except TimeoutError:
+                continue
+            return future.result()
 
     def cancel(self):
         futures = getattr(self, "_futures", None)
-        if futures is not None and self.client is not None:
+        if futures and self.client is not None:
             try:
-                self.client.cancel(list(futures.futures), force=True)
+                self.client.cancel(list(futures), force=True)
             except Exception:  # the scheduler is gone already
                 pass
 
@@ -373,7 +402,7 @@ def _sigint_ignored():
 
 def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=0, stop_time=None, step_size=None,
           algorithm=None, order=None, overrides=(), bound=DEFAULT_BOUND, workers=None, scheduler=None, resume=False,
-          batch_size=None, plots=True, worst=5, progress=None, say=None, limits=None, full_results=False):
+          batch_size=None, plots=True, worst=5, progress=None, say=None, limits=None, full_results=False, stop=None):
     """Run the system in ``ssp`` over a table of parameter values; return the table of results.
 
     Parameters
@@ -410,6 +439,9 @@ def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=
     full_results : bool
         Also return every run's full results (a RunResult, the rows so far for a run that
         failed) in a column ``result`` (not written to ``sweep.csv``).
+    stop : StopSignals, optional
+        Once set, the sweep stops between batches.  Default: in the main thread, Ctrl-C (SIGINT)
+        does that (:class:`~wmr_cosim.orchestrator.interrupt.StopSignals`).
 
     Returns
     -------
@@ -424,6 +456,11 @@ def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=
     SweepInterrupted
         Stopped by a signal; the rows finished are in ``table`` and in ``sweep.csv``.
     """
+    if stop is None:
+        with StopSignals() as stop:
+            return sweep(ssp, out, grid, ranges, monte_carlo, samples, seed, stop_time, step_size, algorithm, order,
+                         overrides, bound, workers, scheduler, resume, batch_size, plots, worst, progress, say, limits,
+                         full_results, stop)
     say = say or (lambda *a: None)
     for option, value in (("--workers", workers), ("--batch", batch_size)):
         if value is not None and not value >= 1:
@@ -471,7 +508,7 @@ def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=
     try:
         executor = _Executor(scheduler, workers, say) if todo else None
         if executor is not None:
-            size = batch_size or max(1, min(8, len(todo) // (8 * executor.workers)))
+            size = batch_size or (1 if executor.synchronous else max(1, min(8, len(todo) // (8 * executor.workers))))
 
             def on_rows(rows):
                 for run, status, reason, metrics, result in rows:
@@ -483,13 +520,16 @@ def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=
 
             if progress is not None:
                 progress(len(table.rows), total)
-            executor.run(config, list(_batches(todo, size)), on_rows, 4 * executor.workers, full_results)
+            with deferring(stop):
+                executor.run(config, list(_batches(todo, size)), on_rows, 4 * executor.workers, full_results, stop)
         wall = time.perf_counter() - t0
         frame = table.frame()
         # The worst runs are made again with their full results where the others ran: on Dask, the
         # client process runs no FMU (beside a client's threads the FMUs' heap was corrupted now and then).
-        reruns = _rerun_worst(executor, config, frame, plan, worst) if (out is not None and plots and worst) \
-            else None
+        reruns = None
+        if out is not None and plots and worst:
+            with deferring(stop):
+                reruns = _rerun_worst(executor, config, frame, plan, worst, stop)
     except KeyboardInterrupt as interrupt:
         if executor is not None:
             executor.cancel()
