@@ -95,10 +95,11 @@ def test_fmus_are_unpacked_once_per_user_and_content_with_their_bytecode(paper_s
                               timeout=120)
         assert done.returncode == 0, done.stderr
         if _ == 0:
-            folders = sorted(p for p in (cache / "fmus").iterdir() if not p.name.startswith("."))
+            folders = sorted(p for p in (cache / "fmus").iterdir() if p.is_dir() and not p.name.startswith("."))
             inodes = {p: p.stat().st_ino for p in folders}
     assert len(folders) == 4  # one per FMU type of the paper case
-    assert sorted(p for p in (cache / "fmus").iterdir() if not p.name.startswith(".")) == folders
+    assert sorted(p for p in (cache / "fmus").iterdir() if p.is_dir() and not p.name.startswith(".")) == folders
+    assert all(p.with_name(p.name + ".validated").is_file() for p in folders)  # validated once, marked beside
     assert {p: p.stat().st_ino for p in folders} == inodes  # the second process unpacked nothing
     assert all(any(p.rglob("__pycache__/*.pyc")) for p in folders)  # the FMUs' bytecode is kept
     assert not [p for p in (cache / "fmus").iterdir() if p.name.startswith(".part-")]

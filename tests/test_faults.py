@@ -171,7 +171,7 @@ ARCHIVE_CASES = [
      ["--unpack-limits", "ratio=50"], ["'resources/big.bin'", "expands", "limit of 50"]),
     ("total over the limit", in_fmu(PIFC, adding("resources/big.bin", 8 * MiB, "modelDescription.xml")),
      ["--unpack-limits", "total=6M,ratio=1e4"], ["wmr_pifc.fmu", "per archive"]),
-    ("SSP member over a lowered member limit", lambda info, data, _: (info, data), ["--unpack-limits", "member=512k"],
+    ("SSP member over a lowered member limit", lambda info, data, _: (info, data), ["--unpack-limits", "member=200k"],
      ["bad.ssp: member 'resources/wmr_", "per member"]),
     ("symbolic link referenced", special("resources/pifc_v.ssv", stat.S_IFLNK, b"/etc/passwd"), [],
      ["'resources/pifc_v.ssv'", "symbolic link"]),
