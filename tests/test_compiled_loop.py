@@ -103,3 +103,20 @@ def test_fmus_are_unpacked_once_per_user_and_content_with_their_bytecode(paper_s
     assert {p: p.stat().st_ino for p in folders} == inodes  # the second process unpacked nothing
     assert all(any(p.rglob("__pycache__/*.pyc")) for p in folders)  # the FMUs' bytecode is kept
     assert not [p for p in (cache / "fmus").iterdir() if p.name.startswith(".part-")]
+
+
+def test_calls_that_are_not_fmi_2_functions_keep_the_python_loop():
+    """The C loop calls with FMI 2.0's signatures: a Python callable in a plan (an FMI 3.0 slave's
+    adapter, say) or another C function must not reach it."""
+    import ctypes
+
+    from wmr_cosim.orchestrator.algorithms import Inputs, Outputs, Step
+
+    libc = ctypes.CDLL(None)
+
+    def plan(set_real, do_step, get_real):
+        return [(Inputs(set_real, None, None, 0, None, (), None), Step(do_step, None, None),
+                 Outputs(get_real, None, None, 0, None, None))]
+
+    assert not compiled.compilable(plan(lambda *a: 0, lambda *a: 0, lambda *a: 0))
+    assert not compiled.compilable(plan(libc.abs, libc.abs, libc.abs))  # C, but not fmi2SetReal & co.

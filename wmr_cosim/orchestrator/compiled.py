@@ -24,7 +24,7 @@ from pathlib import Path
 from ..cache import cache_dir
 from ..core.errors import UserError
 
-__all__ = ["SOURCE", "loop_library", "CompiledLoop", "loop_choice"]
+__all__ = ["SOURCE", "loop_library", "CompiledLoop", "loop_choice", "compilable"]
 
 SOURCE = Path(__file__).resolve().parent / "compiled_loop.c"
 _FLAGS = ["-shared", "-fPIC", "-O2", "-std=c11", "-ffp-contract=off", "-fvisibility=hidden"]
@@ -123,6 +123,18 @@ def loop_choice():
 
 def _address(function):
     return ctypes.cast(function, ctypes.c_void_p).value
+
+
+def compilable(elements):
+    """Whether the compiled loop can make the calls of ``elements`` (per element ``(Inputs, Step, Outputs)``):
+    every one a C function of an FMI 2.0 library (the C loop calls them with FMI 2.0's signatures), not a
+    Python callable standing in for one (an FMI 3.0 slave's, say)."""
+    for inputs, step, outputs in elements:
+        for function, name in ((inputs.set_real, "fmi2SetReal"), (step.do_step, "fmi2DoStep"),
+                               (outputs.get_real, "fmi2GetReal")):
+            if not isinstance(function, ctypes._CFuncPtr) or getattr(function, "__name__", None) != name:
+                return False
+    return True
 
 
 class CompiledLoop:

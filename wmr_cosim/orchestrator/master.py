@@ -31,7 +31,7 @@ import numpy as np
 
 from ..core.errors import SimulationError, UserError
 from .algorithms import ALGORITHMS, Inputs, LoopState, Outputs, Plans, Step, Stopped
-from .compiled import CompiledLoop, loop_choice
+from .compiled import CompiledLoop, compilable, loop_choice
 from .interrupt import RunInterrupted
 from .slave import FMI_FATAL, FMI_WARNING, FmiCallFailed, FmiLog, FmuSlave
 
@@ -184,7 +184,7 @@ class Execution:
         self._loop_state = LoopState(self.values, self.start_time, self.step_size, ctypes.memmove, row,
                                      ctypes.addressof(self.values), self.data.ctypes.data, self._check, stopped)
         # The stepping loop: the compiled one where it can be had (orchestrator/compiled.py), else Python's.
-        self.loop_kind = loop_choice()
+        self.loop_kind = loop_choice() if compilable(self._plans.elements) else "python"
         self._compiled = None
         if self.loop_kind == "compiled":
             self._compiled = CompiledLoop(self._plans.elements, self.values, len(self.columns), self.data,
