@@ -166,7 +166,7 @@ def fingerprint_of(stage_dir, component, plan):
 
     digest = hashlib.sha256()
     digest.update(f"pythonfmu {pythonfmu.__version__}\n{sorted(_options(component).items())}\n".encode())
-    digest.update(plan.fingerprint().encode())
+    digest.update(plan.fingerprint().encode() + _PYTHONFMU_INIT_LAZY.encode())
     for path in sorted(p for p in stage_dir.rglob("*.py")):
         digest.update(path.relative_to(stage_dir).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     digest.update((_folder(component) / "README.md").read_bytes())  # shipped as documentation
@@ -258,6 +258,32 @@ def build_fmu(name, out_dir, force=False):
     return BuildResult(target, built=True, warning=warning)
 
 
+# pythonfmu's own package in the FMU's resources imports its builder (argparse, logging, xml.dom) in every
+# process that runs the FMU; the slave needs none of it.  Its __init__ as shipped, and what replaces it.
+_PYTHONFMU_INIT_MEMBER = "resources/pythonfmu/__init__.py"
+_PYTHONFMU_INIT = (
+    "from ._version import __version__\n"
+    "from .builder import FmuBuilder\n"
+    "from .enums import Fmi2Causality, Fmi2Initial, Fmi2Variability\n"
+    "from .fmi2slave import Fmi2Slave\n"
+    "from .variables import Boolean, Integer, Real, String\n"
+    "from .default_experiment import DefaultExperiment\n"
+)
+_PYTHONFMU_INIT_LAZY = (
+    '"""pythonfmu in this FMU: what the slave needs; the builder only when asked for (by wmr-cosim\'s build)."""\n\n'
+    "from ._version import __version__\n"
+    "from .enums import Fmi2Causality, Fmi2Initial, Fmi2Variability\n"
+    "from .fmi2slave import Fmi2Slave\n"
+    "from .variables import Boolean, Integer, Real, String\n"
+    "from .default_experiment import DefaultExperiment\n\n\n"
+    "def __getattr__(name):\n"
+    '    if name == "FmuBuilder":\n'
+    "        from .builder import FmuBuilder\n\n"
+    "        return FmuBuilder\n"
+    "    raise AttributeError(f\"module {__name__!r} has no attribute {name!r}\")\n"
+)
+
+
 def _install_loader(fmu, plan, tmp, guid):
     """A copy of ``fmu`` whose linux64 binary is the loader (checking ``guid``), pythonfmu's library beside it."""
     with zipfile.ZipFile(fmu) as z:
@@ -280,6 +306,8 @@ def _install_loader(fmu, plan, tmp, guid):
                     out.writestr(f"binaries/linux64/{loader.real_library_name(identifier)}", data)
                     out.write(compiled, binary)
                 else:
+                    if info.filename == _PYTHONFMU_INIT_MEMBER and data.decode() == _PYTHONFMU_INIT:
+                        data = _PYTHONFMU_INIT_LAZY.encode()
                     info.compress_type = zipfile.ZIP_DEFLATED  # pythonfmu stores its members uncompressed
                     out.writestr(info, data)
             out.writestr(loader.MANIFEST_MEMBER, json.dumps(manifest, indent=1) + "\n")
