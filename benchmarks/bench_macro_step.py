@@ -6,7 +6,10 @@ Builds the FMUs and paper_case.ssp into a temporary folder, then times, R times 
 (median reported, minimum too):
 
 * ``orchestrator``: the Gauss-Seidel loop of ``wmr_cosim.orchestrator`` (setup and
-  initialization excluded), as ``wmr-cosim run`` uses it;
+  initialization excluded), as ``wmr-cosim run`` uses it: the compiled loop where a C
+  compiler is (``orchestrator/compiled.py``);
+* ``orchestrator, Python loop``: the same with ``WMR_COSIM_LOOP=python``, what a user
+  without a compiler gets;
 * ``orchestrator jacobi``: the same with the Jacobi algorithm;
 * ``orchestrator, no loader``: Gauss-Seidel on copies of the FMUs whose binary is
   pythonfmu's library itself, without the FMUs' loader in front: the loader's cost;
@@ -63,7 +66,10 @@ def _without_loader(ssp, folder):
     return target
 
 
-def time_orchestrator(ssp, steps, algorithm):
+def time_orchestrator(ssp, steps, algorithm, loop=""):
+    import os
+
+    os.environ["WMR_COSIM_LOOP"] = loop
     from wmr_cosim.orchestrator.master import Execution
     from wmr_cosim.orchestrator.simulate import resolve_settings
     from wmr_cosim.orchestrator.system import load_system
@@ -147,6 +153,7 @@ def main(argv=None):
         loops = {
             "orchestrator gauss-seidel": lambda: time_orchestrator(ssp, args.steps, "gauss-seidel"),
             "orchestrator, no loader": lambda: time_orchestrator(bare, args.steps, "gauss-seidel"),
+            "orchestrator, Python loop": lambda: time_orchestrator(ssp, args.steps, "gauss-seidel", "python"),
             "orchestrator jacobi": lambda: time_orchestrator(ssp, args.steps, "jacobi"),
             "fmpy minimal loop": lambda: time_fmpy_minimal(ssp, args.steps),
             "in-process (no FMUs)": lambda: time_in_process(args.steps),
