@@ -31,5 +31,6 @@ def new_figure(width, height, rows=1, cols=1, constrained=False):
 def save_figure(fig, path):
     """Write ``fig`` as a PNG file at ``path``, atomically; return ``path``."""
     with atomic_write(path, "wb") as f:
-        fig.savefig(f, format="png", dpi=DPI)
+        # zlib's fastest level: a third less time than the default for 5 % more bytes
+        fig.savefig(f, format="png", dpi=DPI, pil_kwargs={"compress_level": 1})
     return path
