@@ -168,3 +168,24 @@ def get(slave, *names):
 
 def set_(slave, **values):
     slave.setReal([slave.vr[n] for n in values], list(values.values()))
+
+
+# A process that ran pythonfmu FMUs aborts at exit now and then, in native exit handlers after
+# Python's own (README, the known defect under "Using the FMUs in another tool"); the command line ends with os._exit for that reason
+# (wmr_cosim.cli.console).  The test process does the same once pytest is done, keeping its status.
+_EXIT_STATUS = []
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT_STATUS.append(int(exitstatus))
+
+
+def pytest_unconfigure(config):
+    if _EXIT_STATUS and not hasattr(config, "workerinput"):  # not in a pytest-xdist worker
+        import atexit as _atexit
+        import sys as _sys
+
+        _atexit._run_exitfuncs()
+        _sys.stdout.flush()
+        _sys.stderr.flush()
+        os._exit(_EXIT_STATUS[-1])
