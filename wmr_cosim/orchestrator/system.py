@@ -9,7 +9,8 @@ Loading checks everything that can be checked before any FMU runs:
   two must not differ; "1" is a unit like any other, only a missing unit matches anything);
 * every parameter binding names a variable of the FMU that may be set (a name that
   matches none is ignored, as SSP specifies, with a warning);
-* inputs left unconnected are listed (they keep their start values);
+* inputs left unconnected are listed (they keep their start values), but for those a declared
+  component does not read with its parameters (the planner's person inputs off-line);
 * an FMU of this project declares in its model description the GUID it was built with (its
   build record holds it; its loader refuses ``fmi2Instantiate`` with any other GUID, and
   an FMU without the loader would not notice).
@@ -17,6 +18,7 @@ Loading checks everything that can be checked before any FMU runs:
 The Gauss-Seidel order is derived from the connections (:func:`derive_order`).
 """
 
+import contextlib
 import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -59,6 +61,25 @@ class Element:
     def variable_step(self):
         return bool(self.md.coSimulation.canHandleVariableCommunicationStepSize)
 
+    def values(self):
+        """Parameter and input values by name: the FMU's start values, overridden by bindings and --set."""
+        values = {v.name: _start(v) for v in self.md.modelVariables if v.causality in SETTABLE}
+        values.update(self.parameters)
+        return values
+
+    def unused_inputs(self):
+        """Inputs the element does not read with its parameters (a declared component says which)."""
+        from ..components.registry import find_component
+
+        component = find_component(self.model_name)
+        return frozenset(component.block.unused_inputs(self.values())) if component else frozenset()
+
+
+def _start(var):
+    if var.type in ("Integer", "Enumeration", "Boolean"):
+        return int(var.start)
+    return float(var.start)
+
 
 @dataclass(frozen=True)
 class Link:
@@ -76,8 +97,19 @@ class LoadedSystem:
     structure: object
     elements: list
     links: list
-    unconnected: list  # (element, input) pairs with no connection
     warnings: list
+
+    @property
+    def unconnected(self):
+        """(element, input) pairs with no connection that the element reads (with its current parameters)."""
+        fed = {link.target for link in self.links}
+        unconnected = []
+        for e in self.elements:
+            inputs = [i for i in e.inputs if (e.name, i) not in fed]
+            if inputs:
+                unused = e.unused_inputs()
+                unconnected += [(e.name, i) for i in inputs if i not in unused]
+        return unconnected
 
     def element(self, name):
         found = next((e for e in self.elements if e.name == name), None)
@@ -158,9 +190,17 @@ def _model_description(path, cache, package):
         label = package.label(path.relative_to(package.root).as_posix()) if path.is_relative_to(package.root) \
             else str(path)
         folder = Path(extracted_fmu(path, package.limits, label))  # bounded, before anything reads it
+        # Validated against the FMI schema once per content: the unpacked folder is named by the FMU's digest,
+        # and the mark sits beside it, outside what the FMU's archive can write.
+        validated = folder.with_name(folder.name + ".validated")
         try:
-            with schema.LOCK:  # it compiles the FMI schema
-                md = read_model_description(str(path), validate=True)
+            if validated.exists():
+                md = read_model_description(str(folder), validate=False)
+            else:
+                with schema.LOCK:  # it compiles the FMI schema
+                    md = read_model_description(str(folder), validate=True)
+                with contextlib.suppress(OSError):
+                    validated.touch()
         except Exception as e:
             first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise UserError(f"{path.name}: not a valid FMU: {first}") from None
@@ -173,7 +213,7 @@ def _model_description(path, cache, package):
 
 
 def load_system(package):
-    """Join the structure of an opened SSP (``ssp.ssd.open_ssp``) with its FMUs: a :class:`LoadedSystem`."""
+    """Join the structure of an opened SSP (``ssp.read.open_ssp``) with its FMUs: a :class:`LoadedSystem`."""
     structure = package.structure
     warnings = []
     elements = []
@@ -220,9 +260,7 @@ def load_system(package):
     if len(set(names)) != len(names):
         raise UserError(f"element names are not unique: {names}")
     links = _check_wiring(structure, {e.name: e for e in elements})
-    fed = {link.target for link in links}
-    unconnected = [(e.name, i) for e in elements for i in e.inputs if (e.name, i) not in fed]
-    return LoadedSystem(structure, elements, links, unconnected, warnings)
+    return LoadedSystem(structure, elements, links, warnings)
 
 
 def _end_unit(connection, element, connector, var):

@@ -20,7 +20,7 @@ from ..components.interface import UNITS
 from ..components.registry import COMPONENTS
 from ..core.errors import UserError
 from .model import Component, Connection, Connector, MasterSettings, ParameterValue, SystemStructure
-from .ssd import SSD_NAME, ssd_bytes, ssv_bytes, write_ssp
+from .write import SSD_NAME, ssd_bytes, ssv_bytes, write_ssp
 
 __all__ = ["PARAMETER_SET", "SystemDeclaration", "system_structure", "write_system"]
 
