@@ -30,7 +30,7 @@ from ..orchestrator.interrupt import RunInterrupted, StopSignals, deferring
 from ..orchestrator.master import DEFAULT_BOUND, Execution
 from ..orchestrator.simulate import resolve_settings
 from ..orchestrator.system import SETTABLE, load_system, parse_value
-from ..ssp.ssd import open_ssp
+from ..ssp.read import open_ssp
 from .metrics import metric_columns
 from .plan import Axis, Draw, make_plan, parse_grid, parse_monte_carlo, parse_range
 from .worker import STATUSES, RunConfig, run_batch

@@ -26,7 +26,7 @@ from ..core.errors import SimulationError, UserError
 from ..orchestrator.master import Execution
 from ..orchestrator.simulate import resolve_settings
 from ..orchestrator.system import load_system
-from ..ssp.ssd import open_ssp
+from ..ssp.read import open_ssp
 from .metrics import run_metrics
 
 __all__ = ["RunConfig", "Runner", "run_batch", "runner_for", "forget_runners", "STATUSES"]
