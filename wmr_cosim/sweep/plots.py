@@ -1,4 +1,4 @@
-"""The figures of a sweep, from its table (and, for the worst runs, their runs made again here).
+"""The figures of a sweep, from its table (and, for the worst runs, those runs made again with full results).
 
 * ``sweep_metrics.png`` (grids and ranges): every metric against the first swept
   parameter, one line per value of the others (at most eight); runs that did not finish are
@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from ..fileio import atomic_write
+from ..figures import new_figure, save_figure
 from .metrics import TRACKING_COLUMNS, loops
 
 __all__ = ["FIGURES", "write_figures", "metric_figure", "distribution_figures", "worst_figure", "worst_runs"]
@@ -28,21 +28,6 @@ _LABELS = {
     "max_tracking_error": "largest tracking error (m)",
     "rms_tracking_error": "rms tracking error (m)",
 }
-
-
-def new_figure(rows, cols, width, height):
-    """A bare figure (the Agg canvas, no pyplot state) with a grid of axes: ``(fig, axes)``."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height), layout="constrained")
-    return fig, fig.subplots(rows, cols, squeeze=False)
-
-
-def save_figure(path, fig):
-    """``fig`` as a PNG file at ``path``, written atomically; returns the path."""
-    with atomic_write(path, "wb") as f:
-        fig.savefig(f, format="png", dpi=120)
-    return path
 
 
 def _label(name):
@@ -77,7 +62,7 @@ def metric_figure(table, parameters):
     if not names:
         return None
     rows, cols = _grid(len(names))
-    fig, axes = new_figure(rows, cols, width=5.0 * cols, height=2.8 * rows + 0.6)
+    fig, axes = new_figure(5.0 * cols, 2.8 * rows + 0.6, rows, cols, constrained=True)
     x_name, others = parameters[0], list(parameters[1:])
     groups = [((), table)] if not others else list(table.groupby(others, sort=True))
     for k, name in enumerate(names):
@@ -111,7 +96,7 @@ def distribution_figures(table, parameters):
     rows, cols = _grid(len(names))
     figures = []
     for kind in ("histogram", "cdf"):
-        fig, axes = new_figure(rows, cols, width=5.0 * cols, height=2.8 * rows + 0.6)
+        fig, axes = new_figure(5.0 * cols, 2.8 * rows + 0.6, rows, cols, constrained=True)
         for k, name in enumerate(names):
             ax = axes[k // cols, k % cols]
             values = ok[name].to_numpy(dtype=float)
@@ -159,7 +144,7 @@ def worst_figure(results, nominal):
         panels = [c for _, _, _, c in loops(models, nominal.links)][:2]
     if not panels:
         return None
-    fig, axes = new_figure(1, len(panels), width=6.0 * len(panels), height=5.0)
+    fig, axes = new_figure(6.0 * len(panels), 5.0, 1, len(panels), constrained=True)
     for ax, panel in zip(axes[0], panels):
         for k, (label, r, style) in enumerate([("nominal", nominal, dict(color="black", lw=2.5, zorder=1))]
                                               + [(run, res, dict(lw=1.0, color=f"C{j}", zorder=2))
@@ -195,14 +180,14 @@ def write_figures(table, plan, out, reruns=None):
     if plan.axes:
         fig = metric_figure(table, [a.name for a in plan.axes])
         if fig is not None:
-            written.append(save_figure(out / FIGURES[0], fig))
+            written.append(save_figure(fig, out / FIGURES[0]))
     if plan.draws:
         figures = distribution_figures(table, plan.parameters)
         for name, fig in zip(FIGURES[1:3], figures):
             if fig is not None:
-                written.append(save_figure(out / name, fig))
+                written.append(save_figure(fig, out / name))
     if reruns is not None and reruns[0] is not None:
         fig = worst_figure(reruns[1], reruns[0])
         if fig is not None:
-            written.append(save_figure(out / FIGURES[3], fig))
+            written.append(save_figure(fig, out / FIGURES[3]))
     return written

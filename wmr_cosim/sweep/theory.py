@@ -25,7 +25,7 @@ from ..components.build import fmu_path
 from ..core import paper_case
 from ..design.sensitivity import NominalLoop, sensitivity_response
 from ..ssp.systems import SystemDeclaration, write_system
-from .plots import new_figure, save_figure
+from ..figures import new_figure, save_figure
 from .runner import sweep
 
 __all__ = ["KP_LOOP", "KpSensitivity", "kp_sensitivity", "plot_kp_sensitivity"]
@@ -132,7 +132,7 @@ def kp_sensitivity(folder, fmus=None, deltas=(-0.04, -0.02, 0.02, 0.04), schedul
 
 def plot_kp_sensitivity(data, path=None):
     """The swept changes of v over their prediction, and the relative error against delta; return the figure."""
-    fig, axes = new_figure(2, 1, width=9.0, height=7.5)
+    fig, axes = new_figure(9.0, 7.5, 2, 1, constrained=True)
     top, bottom = axes[:, 0]
     for i, d in enumerate(data.deltas):
         top.plot(data.times, data.dv[i], color=f"C{i}", label=rf"sweep, $k_p$ {100 * d:+g} %")
@@ -156,5 +156,5 @@ def plot_kp_sensitivity(data, path=None):
     for ax in (top, bottom):
         ax.grid(True, alpha=0.4)
     if path is not None:
-        save_figure(path, fig)
+        save_figure(fig, path)
     return fig
