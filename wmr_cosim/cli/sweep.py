@@ -52,8 +52,8 @@ def add_commands(subparsers):
                    "of a local cluster")
     p.add_argument("--resume", action="store_true", help="keep the rows of an interrupted sweep of the same plan "
                    "in DIR and run only the others")
-    p.add_argument("--batch", type=count, metavar="N", help="runs per Dask task (default: a few, chosen from the "
-                   "number of runs and workers)")
+    p.add_argument("--batch", type=count, metavar="N", help="runs per Dask task (default: the runs over 8 tasks "
+                   "per worker, 1 to 32)")
     p.add_argument("--worst", type=count, default=5, metavar="K", help="runs drawn over the nominal one in "
                    "sweep_worst.png (default 5; 0: none)")
     p.add_argument("--unpack-limits", metavar="member=SIZE,total=SIZE,ratio=R",

@@ -179,6 +179,9 @@ class OuterLoop:
         # repr tells -0.0 from 0.0, which equality does not
         key = repr((p.sources, p.x_start, p.y_start, p.x_goal, p.y_goal, p.speed, p.h, n))
         ref = self.reference
+        if type(ref) is not ReferenceTrajectory:  # another reference (a subclass's) is not the key's alone
+            self._extend(n)
+            return
         done = _PRECOMPUTED.pop(key, None)
         if done is None:
             self._extend(n)

@@ -429,7 +429,8 @@ def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=
     resume : bool
         Keep the rows of an earlier sweep of the same plan in ``out`` and run only the others.
     batch_size : int, optional
-        Runs per Dask task (default: a few, so that each worker has several tasks in flight).
+        Runs per Dask task (default: the runs over 8 tasks per worker, from 1 to 32; a task
+        costs a few ms of Dask's dispatch, and its rows reach the table when it ends).
     plots : bool
         Write the figures into ``out`` (:mod:`.plots`).
     progress : callable, optional
@@ -508,7 +509,7 @@ def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=
     try:
         executor = _Executor(scheduler, workers, say) if todo else None
         if executor is not None:
-            size = batch_size or (1 if executor.synchronous else max(1, min(8, len(todo) // (8 * executor.workers))))
+            size = batch_size or (1 if executor.synchronous else max(1, min(32, len(todo) // (8 * executor.workers))))
 
             def on_rows(rows):
                 for run, status, reason, metrics, result in rows:
