@@ -206,3 +206,15 @@ def test_a_sweep_over_small_kp_changes_follows_the_sensitivity_model(fmu_dir, tm
     assert np.max(np.abs(centred[0.02] - centred[0.04])) / peak < 0.01  # second order gone: the same estimate
     fig = plot_kp_sensitivity(data, tmp_path / "kp_sensitivity.png")
     assert (tmp_path / "kp_sensitivity.png").is_file() and len(fig.axes) == 2
+
+
+def test_the_progress_bar_covers_the_whole_sweep(capsys):
+    from wmr_cosim.cli.sweep import _progress_bar
+
+    update, close = _progress_bar(True)
+    update(2, 5)  # two runs kept from an earlier sweep
+    update(5, 5)
+    close()
+    err = capsys.readouterr().err
+    assert "sweep" in err and "5/5" in err and "run" in err
+    assert _progress_bar(False)[0] is None

@@ -66,15 +66,16 @@ def _progress_bar(enabled):
     """``(update(done, total), close())`` of a progress bar over the whole sweep on a terminal; no-ops otherwise."""
     if not enabled:
         return None, lambda: None
-    from tqdm import tqdm
-
-    bar = tqdm(unit="run", file=sys.stderr, mininterval=0.5, desc="sweep")
+    bars = []
 
     def update(done, total):
-        bar.total = total
-        bar.update(done - bar.n)
+        if not bars:  # made at the first report, once the total is known
+            from tqdm import tqdm
 
-    return update, bar.close
+            bars.append(tqdm(total=total, unit="run", file=sys.stderr, mininterval=0.5, desc="sweep"))
+        bars[0].update(done - bars[0].n)
+
+    return update, lambda: bars and bars[0].close()
 
 
 def sweep(args):
