@@ -32,7 +32,7 @@ from ..orchestrator.simulate import resolve_settings
 from ..orchestrator.system import SETTABLE, load_system, parse_value
 from ..ssp.read import open_ssp
 from .metrics import metric_columns
-from .plan import Axis, Draw, make_plan, parse_grid, parse_monte_carlo, parse_range
+from .plan import Axis, make_plan, parse_grid, parse_monte_carlo, parse_range
 from .worker import STATUSES, RunConfig, run_batch
 
 __all__ = ["sweep", "read_sweep_csv", "SWEEP_CSV", "SWEEP_JSON", "SweepInterrupted"]
@@ -62,7 +62,8 @@ def _items(values, parse, kind):
             elif kind == "range":
                 out.append(parse_range(f"{name}={':'.join(str(x) for x in v)}"))
             else:
-                out.append(Draw(name, *v) if isinstance(v, tuple) else parse_monte_carlo(f"{name}={v}"))
+                out.append(parse_monte_carlo(f"{name}={':'.join(str(x) for x in v)}" if isinstance(v, (tuple, list))
+                                             else f"{name}={v}"))
         return out
     return [parse(v) for v in values]
 
@@ -91,7 +92,7 @@ class _Checker:
         if var_name == "h" and element_name in self.system.sampling_periods():
             raise UserError(f"{option} {name}: the sampling period cannot be swept (the communication step is "
                             f"the same for every run); give --set {name}=... and --step instead")
-        if var.type not in ("Real", "Integer", "Enumeration", "Boolean"):
+        if var.type not in ("Real", "Integer", "Enumeration"):
             raise UserError(f"{option} {name}: a {var.type} parameter cannot be swept")
         return element, var
 
@@ -101,7 +102,7 @@ class _Checker:
             return parse_value(var, value, f"{option} {name}")
         if var.type == "Real":
             return float(value)
-        if var.type == "Boolean" or float(value) != round(float(value)):
+        if float(value) != round(float(value)):
             raise UserError(f"{option} {name}: {var.name} is {var.type}; {value!r} is not one of its values")
         return parse_value(var, str(int(round(float(value)))), f"{option} {name}")
 
