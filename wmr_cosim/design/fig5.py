@@ -12,28 +12,28 @@ The step response is that of ``H_RF(s) H(s)`` from the *unfiltered* reference, w
 the reference filter chosen (none, (15) or (16)); the phase margin is that of (14)
 whatever the filter, since the filter is outside the loop.
 
-The response is sampled with python-control on a grid fine against the fastest pole
-and long enough for the slowest one to decay far inside the band; the band crossings
-and the peak are then refined on the exact response
-``y(t) = C int_0^t exp(A tau) d tau B + D`` (a matrix exponential), so the indices do
-not depend on the grid.
+The response is the exact ``y(t) = C int_0^t exp(A tau) d tau B + D`` of the
+realisation python-control gives the transfer function (common factors kept), sampled
+(:mod:`.lti`) on a grid fine against the fastest pole and long enough for the slowest one
+to decay far inside the band; the band crossings and the peak are then refined between two
+samples on the Taylor series of the same exponential, to round-off, so the indices do not
+depend on the grid.  The phase margin is the closed form of (14)
+(:func:`~.loops.phase_margin_closed_form`).  The tests compare all of it with
+python-control's ``step_response`` and ``margin``.
 """
 
 import math
 from collections import namedtuple
 from dataclasses import dataclass
 
-import control
 import numpy as np
-from scipy.linalg import expm
-from scipy.optimize import brentq, minimize_scalar
 
 from ..core.errors import ParameterError
 from ..core.reference_filter import GOLDEN_RATIO_SQUARED, REF_FILTER_16, REF_FILTER_NAMES
 from .guard import DesignParameterError, number, require_count, require_number
-from .loops import (BETA_DIAGRAM_MAX, filter_kind, filtered_closed_loop, open_loop_14,
+from .lti import Interval, augmented, controllable_form, step_samples
+from .loops import (BETA_DIAGRAM_MAX, filter_kind, filtered_closed_loop_coefficients, phase_margin_closed_form,
                     require_design_beta)
-from ..figures.design import plot_design
 from .output import write_results
 
 __all__ = [
@@ -91,13 +91,17 @@ def require_band(band):
     return band
 
 
-def _grid_length(sys, band):
-    """Poles of ``sys`` and the samples its step response needs: ``(poles, t_end, samples)``."""
-    poles = np.linalg.eigvals(np.asarray(sys.A, dtype=float))
+def _grid_length(poles, band):
+    """The end of the grid and the samples the step response of a system with ``poles`` needs."""
     slowest = float(np.min(-poles.real))
     fastest = float(np.max(np.abs(poles)))
     t_end = (math.log(1.0 / band) + _EXTRA_DECAY) / slowest
-    return poles, t_end, t_end * fastest * _STEPS_PER_FASTEST
+    return t_end, t_end * fastest * _STEPS_PER_FASTEST
+
+
+def _loop(kind, beta):
+    """State space ``(A, B, C, D)`` of H_RF H at T_sigma = 1, as python-control realises the transfer function."""
+    return controllable_form(*filtered_closed_loop_coefficients(kind, beta, 1.0))
 
 
 def resolvable(beta, ref_filter="none", band=DEFAULT_BAND):
@@ -111,9 +115,8 @@ def resolvable(beta, ref_filter="none", band=DEFAULT_BAND):
     kind = filter_kind(ref_filter)
     if beta <= (GOLDEN_RATIO_SQUARED if kind == REF_FILTER_16 else 1.0):
         return False
-    sys = control.ss(filtered_closed_loop(kind, beta, 1.0))
-    poles, _, samples = _grid_length(sys, band)
-    return bool(np.all(poles.real < 0.0)) and samples <= _MAX_SAMPLES
+    poles = np.linalg.eigvals(_loop(kind, beta)[0])
+    return bool(np.all(poles.real < 0.0)) and _grid_length(poles, band)[1] <= _MAX_SAMPLES
 
 
 def smallest_resolvable_beta(ref_filter="none", band=DEFAULT_BAND):
@@ -138,27 +141,14 @@ def require_resolvable(beta, ref_filter, band, name="beta"):
     return beta
 
 
-def _exact_step(sys):
-    """``t -> y(t)``: the exact unit step response of the state-space system ``sys``."""
-    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
-    n = A.shape[0]
-    M = np.zeros((n + 1, n + 1))
-    M[:n, :n] = A
-    M[:n, n] = B[:, 0]
-
-    def y(t):
-        return float(C[0] @ expm(M * t)[:n, n] + D[0, 0])
-
-    return y
-
-
 def step_indices(sys, band=DEFAULT_BAND):
     """Overshoot, settling time and first settling time of the unit step response.
 
     Parameters
     ----------
-    sys : control.LTI
-        A stable continuous-time SISO system with a non-zero DC gain.
+    sys : control.LTI or tuple
+        A stable continuous-time SISO system with a non-zero DC gain: a python-control
+        system, ``(num, den)`` coefficients in descending powers of s, or ``(A, B, C, D)``.
     band : float
         Half-width of the settling band, relative to the final value (0.02 = +-2 %).
 
@@ -171,39 +161,56 @@ def step_indices(sys, band=DEFAULT_BAND):
         its final value (its "peak" is then the last sample of the grid).
     """
     band = require_band(band)
-    sys = control.ss(sys)
-    poles = np.linalg.eigvals(np.asarray(sys.A, dtype=float))
+    if isinstance(sys, tuple) and len(sys) == 2:
+        A, B, C, D = controllable_form(*sys)
+    elif isinstance(sys, tuple):
+        A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float)) for m in sys)
+    else:
+        import control  # the caller's python-control system: the module is already loaded
+
+        ss = control.ss(sys)
+        A, B, C, D = (np.asarray(m, dtype=float) for m in (ss.A, ss.B, ss.C, ss.D))
+    return _step_indices(A, B, C, D, band)
+
+
+def _step_indices(A, B, C, D, band):
+    """:func:`step_indices` of the state-space system ``(A, B, C, D)``."""
+    poles = np.linalg.eigvals(A)
     if not np.all(poles.real < 0.0):
         raise ParameterError("the system is not stable: its step response does not settle")
-    final = float(np.real(control.dcgain(sys)))
-    y_exact = _exact_step(sys)
+    final = float(D[0, 0] - C[0] @ np.linalg.solve(A, B[:, 0]))  # the DC gain
+    M, z0, c = augmented(A, B[:, 0], C[0], D[0, 0])
+    c = c[0]
     tolerance = band * abs(final)
 
-    def outside(t):
-        return abs(y_exact(t) - final) - tolerance
-
-    _, t_end, _ = _grid_length(sys, band)
+    t_end, _ = _grid_length(poles, band)
     fastest = float(np.max(np.abs(poles)))
     while True:
-        n = min(_MAX_SAMPLES, int(math.ceil(t_end * fastest * _STEPS_PER_FASTEST)) + 1)
-        T = np.linspace(0.0, t_end, max(n, 2001))
-        y = control.step_response(sys, T=T).outputs
+        n = max(min(_MAX_SAMPLES, int(math.ceil(t_end * fastest * _STEPS_PER_FASTEST)) + 1), 2001)
+        T = np.linspace(0.0, t_end, n)
+        h = t_end / (n - 1)
+        Z = step_samples(M, z0, h, n)
+        y = Z @ c
         out = np.abs(y - final) > tolerance
-        if not out[-(len(T) // 10):].any():
+        if not out[-(n // 10):].any():
             break
         t_end *= 2.0  # a slow mode with a large residue: look further
+    interval = Interval(M, c, h)
 
-    inside = np.flatnonzero(~out)
-    i = inside[0]
-    t_1 = 0.0 if i == 0 else brentq(outside, T[i - 1], T[i], xtol=1e-12)
+    def crossing(i):
+        """Where the response, outside the band at sample i, reaches its edge before sample i + 1."""
+        level = final + math.copysign(tolerance, y[i] - final)
+        return float(T[i] + interval.crossing(Z[i], level))
+
+    i = int(np.flatnonzero(~out)[0])
+    t_1 = 0.0 if i == 0 else crossing(i - 1)
     j = np.flatnonzero(out)
-    t_s = 0.0 if j.size == 0 else brentq(outside, T[j[-1]], T[j[-1] + 1], xtol=1e-12)
+    t_s = 0.0 if j.size == 0 else crossing(int(j[-1]))
 
     k = int(np.argmax(y))
-    if 0 < k < len(T) - 1:
-        res = minimize_scalar(lambda t: -y_exact(t), bounds=(T[k - 1], T[k + 1]),
-                              method="bounded", options={"xatol": 1e-10})
-        t_peak, peak = float(res.x), -float(res.fun)
+    if 0 < k < n - 1:
+        (u0, v0), (u1, v1) = interval.maximum(Z[k - 1]), interval.maximum(Z[k])
+        t_peak, peak = (float(T[k - 1] + u0), v0) if v0 >= v1 else (float(T[k] + u1), v1)
     else:
         t_peak, peak = float(T[k]), float(y[k])
     excess = (peak - final) / abs(final)
@@ -236,9 +243,9 @@ def performance_indices(beta, ref_filter="none", band=DEFAULT_BAND):
     """
     beta = require_design_beta(beta, allow_max=True)
     require_resolvable(beta, ref_filter, require_band(band))
-    s = step_indices(filtered_closed_loop(ref_filter, beta, 1.0), band)
-    _, pm, _, _ = control.margin(open_loop_14(beta, 1.0))
-    return PerformanceIndices(beta, s.overshoot_pct, s.settling_time, s.first_settling_time, float(pm))
+    s = _step_indices(*_loop(ref_filter, beta), band)
+    return PerformanceIndices(beta, s.overshoot_pct, s.settling_time, s.first_settling_time,
+                              phase_margin_closed_form(beta))
 
 
 def beta_grid(beta_min=None, beta_max=BETA_DIAGRAM_MAX, points=200, ref_filter="none", band=DEFAULT_BAND):
@@ -317,4 +324,6 @@ def design_diagrams(betas, ref_filter="none", band=DEFAULT_BAND):
 
 def write_design(out_dir, diagrams):
     """Write ``design.csv`` and ``design.png`` into ``out_dir``: return their paths."""
+    from ..figures.design import plot_design  # matplotlib, only when a figure is drawn
+
     return write_results(out_dir, "design", diagrams.columns(), plot_design(diagrams))

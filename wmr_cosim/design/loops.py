@@ -11,6 +11,11 @@
   (T = T_sigma; k_p cancels out of both.)
 * (15), (16) reference filters, from :func:`wmr_cosim.core.reference_filter.reference_filter_tf`.
 
+The coefficients of (13) and of the filtered loops, as numpy arrays, are what the Fig. 5
+indices are computed from (:func:`closed_loop_13_coefficients`,
+:func:`filtered_closed_loop_coefficients`); python-control is imported only by the
+functions that return its objects, since its import alone takes about a second.
+
 The phase margin of (14) has the closed form ``atan(sqrt(beta)) - atan(1/sqrt(beta))``:
 the crossover is at ``omega_c = 1 / (sqrt(beta) T_sigma)``, the geometric mean of the
 corner frequencies ``1/(beta T_sigma)`` and ``1/T_sigma``.
@@ -18,7 +23,7 @@ corner frequencies ``1/(beta T_sigma)`` and ``1/T_sigma``.
 
 import math
 
-import control
+import numpy as np
 
 from ..core.errors import ParameterError, require_greater, require_positive
 from ..core.eso_tuning import eso_tuning
@@ -32,9 +37,11 @@ __all__ = [
     "plant_2",
     "pi_controller_11",
     "eso_closed_loop",
+    "closed_loop_13_coefficients",
     "closed_loop_13",
     "open_loop_14",
     "reference_filter",
+    "filtered_closed_loop_coefficients",
     "filtered_closed_loop",
     "phase_margin_closed_form",
 ]
@@ -72,16 +79,23 @@ def filter_kind(name):
     raise ParameterError(f"reference filter {name!r} is not allowed: it must be 'none', '15' or '16'")
 
 
+def _control():
+    """python-control, imported when a function returns one of its objects."""
+    import control
+
+    return control
+
+
 def plant_2(T_sigma, k_p):
     """Plant (2): ``k_p / (s (1 + T_sigma s))`` as a :class:`control.TransferFunction`."""
     T_sigma = require_positive("T_sigma", T_sigma)
     k_p = require_positive("k_p", k_p)
-    return control.tf([k_p], [T_sigma, 1.0, 0.0])
+    return _control().tf([k_p], [T_sigma, 1.0, 0.0])
 
 
 def pi_controller_11(k_c, T_c):
     """PI controller (11): ``k_c (1 + T_c s) / s``."""
-    return control.tf([k_c * T_c, k_c], [1.0, 0.0])
+    return _control().tf([k_c * T_c, k_c], [1.0, 0.0])
 
 
 def eso_closed_loop(beta, T_sigma, k_p):
@@ -91,15 +105,20 @@ def eso_closed_loop(beta, T_sigma, k_p):
     """
     k_c, T_c = eso_tuning(beta, T_sigma, k_p)
     H0 = pi_controller_11(k_c, T_c) * plant_2(T_sigma, k_p)
-    return H0, control.feedback(H0, 1)
+    return H0, _control().feedback(H0, 1)
+
+
+def closed_loop_13_coefficients(beta, T_sigma):
+    """``(num, den)`` of (13) as printed, descending powers of s, as numpy arrays."""
+    beta = require_greater("beta", beta, 1.0)
+    T = require_positive("T_sigma", T_sigma)
+    b32 = beta**1.5
+    return np.array([beta * T, 1.0]), np.array([b32 * T**3, b32 * T**2, beta * T, 1.0])
 
 
 def closed_loop_13(beta, T_sigma):
     """Closed loop (13) with respect to the (filtered) reference, as printed."""
-    beta = require_greater("beta", beta, 1.0)
-    T = require_positive("T_sigma", T_sigma)
-    b32 = beta**1.5
-    return control.tf([beta * T, 1.0], [b32 * T**3, b32 * T**2, beta * T, 1.0])
+    return _control().tf(*closed_loop_13_coefficients(beta, T_sigma))
 
 
 def open_loop_14(beta, T_sigma):
@@ -107,7 +126,7 @@ def open_loop_14(beta, T_sigma):
     beta = require_greater("beta", beta, 1.0)
     T = require_positive("T_sigma", T_sigma)
     b32 = beta**1.5
-    return control.tf([beta * T, 1.0], [b32 * T**3, b32 * T**2, 0.0, 0.0])
+    return _control().tf([beta * T, 1.0], [b32 * T**3, b32 * T**2, 0.0, 0.0])
 
 
 def reference_filter(kind, beta, T_sigma):
@@ -116,7 +135,21 @@ def reference_filter(kind, beta, T_sigma):
     (16) exists only for beta > 2.618 (the core refuses smaller beta).
     """
     num, den = reference_filter_tf(filter_kind(kind), beta, T_sigma)
-    return control.tf(list(num), list(den))
+    return _control().tf(list(num), list(den))
+
+
+def filtered_closed_loop_coefficients(kind, beta, T_sigma):
+    """``(num, den)`` of ``H_RF(s) H(s)`` (see :func:`filtered_closed_loop`), as numpy arrays.
+
+    The products of the filter's and (13)'s polynomials, filter first, as python-control
+    multiplies them; (13) itself without a filter.
+    """
+    num, den = closed_loop_13_coefficients(beta, T_sigma)
+    kind = filter_kind(kind)
+    if kind == 0:
+        return num, den
+    num_rf, den_rf = reference_filter_tf(kind, beta, T_sigma)
+    return np.polymul(np.array(num_rf, dtype=float), num), np.polymul(np.array(den_rf, dtype=float), den)
 
 
 def filtered_closed_loop(kind, beta, T_sigma):
@@ -130,10 +163,7 @@ def filtered_closed_loop(kind, beta, T_sigma):
     (16), ``1 / ((1 + sqrt(beta) T s)(1 + (beta - sqrt(beta) - 1) T s))``:
     no zero and only the two real poles left.
     """
-    H = closed_loop_13(beta, T_sigma)
-    if filter_kind(kind) == 0:
-        return H
-    return reference_filter(kind, beta, T_sigma) * H
+    return _control().tf(*filtered_closed_loop_coefficients(kind, beta, T_sigma))
 
 
 def phase_margin_closed_form(beta):

@@ -11,7 +11,6 @@ import numpy as np
 
 from ..core.errors import UserError
 from ..fileio import atomic_write, ensure_output_dir
-from ..figures import save_figure
 
 __all__ = ["write_columns_csv", "write_results"]
 
@@ -38,6 +37,8 @@ def write_results(out_dir, stem, columns, fig):
     -------
     (csv_path, png_path) : tuple of pathlib.Path
     """
+    from ..figures import save_figure  # matplotlib: imported by the figure's drawing anyway
+
     out = Path(ensure_output_dir(out_dir))
     try:
         return write_columns_csv(out / f"{stem}.csv", columns), save_figure(fig, out / f"{stem}.png")

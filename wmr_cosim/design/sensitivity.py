@@ -31,22 +31,25 @@ with ``g0 = 1 / (sqrt(beta) T_sigma0^2)``.  For alpha = k_p and a reference step
 (d = 0) this is the paper's (26).  The four sets (k_p or T_sigma, reference or
 disturbance step) are written out in ``docs/sensitivity.md``.
 
-All responses are computed with :func:`control.forced_response`, exact for a step
-input (the input is constant between the samples).
+All responses are the exact step responses of the state-space models on the time grid,
+``z_k = exp(M t_k) z_0`` of the augmented state (:mod:`.lti`): what
+:func:`control.forced_response` computes for a step, without importing python-control
+(the tests compare the two).  The functions that return python-control objects
+(:func:`closed_loop_24`, :func:`sensitivity_system`, :attr:`SensitivityResponse.response`)
+import it when called.
 """
 
 import math
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
 from ..core import paper_case
 from ..core.errors import require_positive
 from .guard import (GAIN_RANGE, TIME_RANGE, DesignParameterError, number, require_count, require_finite_results,
                     require_number, require_range)
-from .loops import require_design_beta
-from ..figures.design import plot_sensitivity
+from .loops import _control, require_design_beta
+from .lti import augmented, step_samples
 from .output import write_results
 
 __all__ = [
@@ -144,7 +147,7 @@ def closed_loop_24_matrices(loop, k_p=None, T_sigma=None):
 def closed_loop_24(loop, k_p=None, T_sigma=None):
     """The closed loop (24) as a :class:`control.StateSpace`: inputs r, d; output y; states x1, x2, x3."""
     A, B = closed_loop_24_matrices(loop, k_p, T_sigma)
-    return control.ss(A, B, [[1.0, 0.0, 0.0]], [[0.0, 0.0]],
+    return _control().ss(A, B, [[1.0, 0.0, 0.0]], [[0.0, 0.0]],
                       inputs=["r", "d"], outputs=["y"], states=list(_STATES))
 
 
@@ -194,6 +197,17 @@ def sensitivity_model(loop, param):
     return SensitivityModel(param, A, B, A_alpha, B_alpha)
 
 
+def _sensitivity_matrices(loop, param, input):
+    """``(A, B, C, D)`` of :func:`sensitivity_system` as numpy arrays."""
+    m = sensitivity_model(loop, param)
+    col = _INPUT_COLUMN[_require_input(input)]
+    A = np.block([[m.A, np.zeros((3, 3))], [m.A_alpha, m.A]])
+    B = np.concatenate([m.B[:, col], m.B_alpha[:, col]])[:, None]
+    C = np.zeros((2, 6))
+    C[0, 0] = C[1, 3] = 1.0
+    return A, B, C, np.zeros((2, 1))
+
+
 def sensitivity_system(loop, param, input="reference"):
     """Nominal loop (24) and sensitivity model as one :class:`control.StateSpace`.
 
@@ -201,14 +215,16 @@ def sensitivity_system(loop, param, input="reference"):
     ``input="reference"``, d for ``"disturbance"``); outputs y = x1 and
     sigma = lambda_1.  Its step response gives y0 and the sensitivity functions.
     """
-    m = sensitivity_model(loop, param)
-    col = _INPUT_COLUMN[_require_input(input)]
-    A = np.block([[m.A, np.zeros((3, 3))], [m.A_alpha, m.A]])
-    B = np.concatenate([m.B[:, col], m.B_alpha[:, col]])[:, None]
-    C = np.zeros((2, 6))
-    C[0, 0] = C[1, 3] = 1.0
-    return control.ss(A, B, C, np.zeros((2, 1)), inputs=["r" if col == 0 else "d"],
-                      outputs=["y", "sigma"], states=list(_STATES + _LAMBDAS))
+    A, B, C, D = _sensitivity_matrices(loop, param, input)
+    return _control().ss(A, B, C, D, inputs=["r" if _INPUT_COLUMN[input] == 0 else "d"],
+                         outputs=["y", "sigma"], states=list(_STATES + _LAMBDAS))
+
+
+def _step_states(A, b, time):
+    """The states after a unit step of the input with column ``b`` from x = 0, on the uniform grid ``time``."""
+    M, z0, _ = augmented(A, b, np.zeros(len(b)), 0.0)
+    h = (time[-1] - time[0]) / (len(time) - 1)
+    return step_samples(M, z0, h, len(time))[:, :-1].T
 
 
 @dataclass(frozen=True)
@@ -229,9 +245,6 @@ class SensitivityResponse:
         Sensitivity functions lambda_1..3 (25); ``lambdas[0]`` is sigma.
     states : ndarray, shape (3, N)
         Nominal states x1, x2, x3.
-    response : control.TimeResponseData
-        The python-control response of :func:`sensitivity_system`: outputs y, sigma;
-        states x1, x2, x3, lambda_1, lambda_2, lambda_3.
     delta : float or None
         Relative parameter change of the prediction, alpha = alpha0 (1 + delta).
     y_predicted, y_perturbed : ndarray or None
@@ -250,11 +263,17 @@ class SensitivityResponse:
     sigma: np.ndarray
     lambdas: np.ndarray
     states: np.ndarray
-    response: control.TimeResponseData
     delta: float = None
     y_predicted: np.ndarray = None
     y_perturbed: np.ndarray = None
     perturbed_stable: bool = None
+
+    @property
+    def response(self):
+        """The python-control response of :func:`sensitivity_system` on :attr:`time` (:func:`control.forced_response`):
+        outputs y, sigma; states x1, x2, x3, lambda_1, lambda_2, lambda_3.  Computed, with python-control, when asked."""
+        system = sensitivity_system(self.loop, self.param, self.input)
+        return _control().forced_response(system, T=self.time, U=np.ones_like(self.time))
 
     def prediction_error(self):
         """``max |y_predicted - y_perturbed|``, or None without ``delta``."""
@@ -364,27 +383,28 @@ def sensitivity_response(loop, param, input="reference", stop_time=None, points=
     points = require_count("points", points, 2, 1_000_000)
     delta = _require_delta(delta, loop, param)
     T = np.linspace(0.0, stop_time, points)
-    U = np.ones_like(T)
+    col = _INPUT_COLUMN[input]
     with np.errstate(all="ignore"):  # an overflow is reported below, naming what caused it
-        resp = control.forced_response(sensitivity_system(loop, param, input), T=T, U=U)
-        y, sigma = resp.outputs
+        A, B, _, _ = _sensitivity_matrices(loop, param, input)
+        states = _step_states(A, B[:, 0], T)
+        y, sigma = states[0], states[3]
         extra = {}
         if delta is not None:
             alpha0 = loop.nominal(param)
-            perturbed = closed_loop_24(loop, **{param: alpha0 * (1.0 + delta)})
-            col = _INPUT_COLUMN[input]
+            A_p, B_p = closed_loop_24_matrices(loop, **{param: alpha0 * (1.0 + delta)})
             extra = dict(
                 delta=delta,
                 y_predicted=y + sigma * delta * alpha0,
-                y_perturbed=control.forced_response(perturbed[:, col], T=T, U=U).outputs,
-                perturbed_stable=bool(np.all(np.linalg.eigvals(perturbed.A).real < 0.0)),
+                y_perturbed=_step_states(A_p, B_p[:, col], T)[0],
+                perturbed_stable=bool(np.all(np.linalg.eigvals(A_p).real < 0.0)),
             )
-    _require_finite_response(loop, param, stop_time, delta, extra.get("perturbed_stable"), states=resp.states,
+    _require_finite_response(loop, param, stop_time, delta, extra.get("perturbed_stable"), states=states,
                              y_predicted=extra.get("y_predicted"), y_perturbed=extra.get("y_perturbed"))
-    return SensitivityResponse(loop, param, input, resp.time, y, sigma, resp.states[3:], resp.states[:3], resp,
-                               **extra)
+    return SensitivityResponse(loop, param, input, T, y, sigma, states[3:], states[:3], **extra)
 
 
 def write_sensitivity(out_dir, response):
     """Write ``sensitivity.csv`` and ``sensitivity.png`` into ``out_dir``: return their paths."""
+    from ..figures.design import plot_sensitivity  # matplotlib, only when a figure is drawn
+
     return write_results(out_dir, "sensitivity", response.columns(), plot_sensitivity(response))

@@ -15,6 +15,11 @@ __all__ = ["plot_design", "plot_sensitivity"]
 
 _LOG_TICKS = (1, 2, 3, 5, 7, 10, 15, 20, 30, 50, 70, 100, 150, 200, 300, 500, 700, 1000, 2000, 5000)
 _PARAM_TEX = {"k_p": r"k_p", "T_sigma": r"T_\Sigma"}
+# Fixed margins (fractions of the figure) for the labels these figures carry: matplotlib's
+# constrained layout finds about the same ones but measures every text twice to do it, more
+# than half the time of drawing the figure.
+_DESIGN_MARGINS = dict(left=0.075, right=0.985, bottom=0.075, top=0.93, wspace=0.25, hspace=0.28)
+_SENSITIVITY_MARGINS = dict(left=0.09, right=0.98, bottom=0.075, top=0.95, hspace=0.18)
 
 
 def _filter_title(ref_filter):
@@ -23,7 +28,8 @@ def _filter_title(ref_filter):
 
 def plot_design(diagrams):
     """The four Fig. 5 curves on a 2 x 2 grid, beta on a logarithmic axis: return the figure."""
-    fig, axes = new_figure(10.0, 7.0, 2, 2, constrained=True)
+    fig, axes = new_figure(10.0, 7.0, 2, 2)
+    fig.subplots_adjust(**_DESIGN_MARGINS)
     pct = f"{100 * diagrams.band:g} %"
     panels = (
         ("overshoot_pct", r"overshoot $\sigma_1$ (%)"),
@@ -58,7 +64,8 @@ def plot_design(diagrams):
 def plot_sensitivity(response):
     """Output y (with the prediction and the perturbed output) and the sensitivity functions: return the figure."""
     r = response
-    fig, axes = new_figure(9.0, 7.0, 2, 1, constrained=True)
+    fig, axes = new_figure(9.0, 7.0, 2, 1)
+    fig.subplots_adjust(**_SENSITIVITY_MARGINS)
     top, bottom = axes[:, 0]
     a = _PARAM_TEX[r.param]
     top.plot(r.time, r.y, color="C0", label=r"nominal $y_0$")
