@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-__all__ = ["TAYLOR_DEGREE", "controllable_form", "augmented", "expm", "step_samples", "Interval"]
+__all__ = ["TAYLOR_DEGREE", "controllable_form", "augmented", "balance", "expm", "step_samples", "Interval"]
 
 TAYLOR_DEGREE = 20
 _SCALED_NORM = 0.5  # ||X|| after scaling, below which the Taylor series is summed
@@ -90,21 +90,67 @@ def _halvings(X):
     return max(0, math.ceil(math.log2(norm / _SCALED_NORM))) if norm > _SCALED_NORM else 0
 
 
+def balance(X):
+    """Powers of 2 ``d`` for which ``X[i, j] d[j] / d[i]`` has rows and columns of like norms (Parlett-Reinsch).
+
+    The states of the loops carry their physical units (x2 = x1', lambda = dx/dalpha, the input
+    k_p / T_sigma), so the entries of A span many decades at extreme T_sigma and k_p, and the norm
+    that sets the squarings of :func:`expm` is far above the poles.  Scaling the states by powers of
+    2 is exact: ``exp(X) = D exp(D^-1 X D) D^-1``.  A state with an empty row (the input of the
+    augmented matrix) is scaled to bring its column to the largest of the others.
+    """
+    X = np.abs(np.asarray(X, dtype=float))
+    n = X.shape[0]
+    d = np.ones(n)
+    if not np.all(np.isfinite(X)):
+        return d
+    for _ in range(40):
+        changed = False
+        for i in range(n):
+            B = X * d[None, :] / d[:, None]
+            c = float(np.sum(B[:, i]) - B[i, i])
+            r = float(np.sum(B[i, :]) - B[i, i])
+            if c == 0.0:
+                continue
+            if r == 0.0:
+                others = np.sum(B, axis=0) - np.diag(B)
+                others[i] = 0.0
+                target = float(np.max(others))
+                if target == 0.0:
+                    continue
+                f = 2.0 ** round(math.log2(target / c))
+                if f != 1.0:
+                    d[i] *= f
+                    changed = True
+                continue
+            f = 2.0 ** round(0.5 * math.log2(r / c))
+            if f != 1.0 and c * f + r / f < 0.95 * (c + r):
+                d[i] *= f
+                changed = True
+        if not changed:
+            break
+    return d
+
+
 def expm(X):
-    """``exp(X)`` by scaling and squaring of the Taylor series (for the small matrices here)."""
+    """``exp(X)`` by scaling and squaring of the Taylor series, after :func:`balance` (small matrices)."""
     X = np.asarray(X, dtype=float)
-    s = _halvings(X)
-    E = _taylor_terms(X / 2.0**s).sum(axis=0)
+    d = balance(X)
+    Xb = X * d[None, :] / d[:, None]
+    s = _halvings(Xb)
+    E = _taylor_terms(Xb / 2.0**s).sum(axis=0)
     for _ in range(s):
         E = E @ E
-    return E
+    return E * d[:, None] / d[None, :]
 
 
 def step_samples(M, z0, h, count):
     """The augmented states ``z(k h)``, k = 0..count-1: shape (count, n + 1)."""
+    d = balance(M)
+    Mb = M * d[None, :] / d[:, None]  # in the balanced states z / d
     Z = np.empty((count, len(z0)))
-    Z[0] = z0
-    power = expm(M * h)  # E^m, m = 1, 2, 4, ...
+    Z[0] = z0 / d
+    power = expm(Mb * h)  # E^m, m = 1, 2, 4, ...
     m = 1
     while m < count:
         k = min(m, count - m)
@@ -112,6 +158,7 @@ def step_samples(M, z0, h, count):
         m *= 2
         if m < count:
             power = power @ power
+    Z *= d
     return Z
 
 
@@ -125,14 +172,17 @@ class Interval:
 
     def __init__(self, M, c, h):
         self.h = float(h)
-        self.count = 2 ** _halvings(M * self.h)
+        self._d = balance(M)
+        Mb = M * self._d[None, :] / self._d[:, None]  # in the balanced states z / d
+        self.count = 2 ** _halvings(Mb * self.h)
         self.width = self.h / self.count
-        terms = _taylor_terms(M * self.width)
-        self._rows = np.asarray(c, dtype=float) @ terms  # (K + 1, n): c X^m / m!
-        self._step = terms.sum(axis=0)  # exp(M w)
+        terms = _taylor_terms(Mb * self.width)
+        self._rows = (np.asarray(c, dtype=float) * self._d) @ terms  # (K + 1, n): c D X^m / m!
+        self._step = terms.sum(axis=0)  # exp(Mb w)
 
     def pieces(self, z):
         """``[(t_offset, coefficients), ...]`` of the interval that starts in the state ``z``."""
+        z = z / self._d
         out = []
         for j in range(self.count):
             out.append((j * self.width, self._rows @ z))
