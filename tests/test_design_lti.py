@@ -217,3 +217,26 @@ print(json.dumps(seen))
     assert done.returncode == 0, done.stderr
     seen = json.loads(done.stdout.splitlines()[-1])
     assert seen == {"tune": [], "compute": [], "draw": ["matplotlib"]}
+
+
+def test_long_responses_are_drawn_through_their_extremes():
+    """Above DRAWN_SAMPLES a curve keeps each run's smallest and largest sample: the same envelope, every
+    peak (a one-sample spike included), the ends, in time order, from the samples themselves."""
+    from wmr_cosim.figures.design import DRAWN_SAMPLES, plot_sensitivity, visible_samples
+
+    t = np.linspace(0.0, 1.0, 100_001)
+    y = np.sin(40 * t)
+    y[54_321] = 3.0
+    tv, yv = visible_samples(t, y)
+    assert len(tv) <= DRAWN_SAMPLES + 2 and np.all(np.diff(tv) > 0)
+    assert tv[0] == 0.0 and tv[-1] == 1.0 and yv.max() == 3.0 and yv.min() == y.min()
+    np.testing.assert_array_equal(yv, y[np.searchsorted(t, tv)])
+    short = np.linspace(0.0, 1.0, DRAWN_SAMPLES)
+    assert visible_samples(short, short)[0] is short  # what the eye can see is drawn as it is
+    r = sensitivity_response(LOOPS[0], "k_p", "reference", points=100_001, delta=0.2)
+    fig = plot_sensitivity(r)
+    for ax in fig.axes:
+        for line, values in zip(ax.get_lines(), ((r.y, r.y_perturbed, r.y_predicted) if ax is fig.axes[0]
+                                                 else tuple(r.lambdas))):
+            assert len(line.get_xdata()) <= DRAWN_SAMPLES + 2
+            assert np.max(line.get_ydata()) == np.max(values) and np.min(line.get_ydata()) == np.min(values)

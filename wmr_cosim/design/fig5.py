@@ -31,7 +31,7 @@ import numpy as np
 from ..core.errors import ParameterError
 from ..core.reference_filter import GOLDEN_RATIO_SQUARED, REF_FILTER_16, REF_FILTER_NAMES
 from .guard import DesignParameterError, number, require_count, require_number
-from .lti import Interval, augmented, controllable_form, step_samples
+from .lti import Interval, augmented, balance, controllable_form, step_samples
 from .loops import (BETA_DIAGRAM_MAX, filter_kind, filtered_closed_loop_coefficients, phase_margin_closed_form,
                     require_design_beta)
 from .output import write_results
@@ -181,6 +181,7 @@ def _step_indices(A, B, C, D, band):
     final = float(D[0, 0] - C[0] @ np.linalg.solve(A, B[:, 0]))  # the DC gain
     M, z0, c = augmented(A, B[:, 0], C[0], D[0, 0])
     c = c[0]
+    d = balance(M)
     tolerance = band * abs(final)
 
     t_end, _ = _grid_length(poles, band)
@@ -189,13 +190,13 @@ def _step_indices(A, B, C, D, band):
         n = max(min(_MAX_SAMPLES, int(math.ceil(t_end * fastest * _STEPS_PER_FASTEST)) + 1), 2001)
         T = np.linspace(0.0, t_end, n)
         h = t_end / (n - 1)
-        Z = step_samples(M, z0, h, n)
+        Z = step_samples(M, z0, h, n, d)
         y = Z @ c
         out = np.abs(y - final) > tolerance
         if not out[-(n // 10):].any():
             break
         t_end *= 2.0  # a slow mode with a large residue: look further
-    interval = Interval(M, c, h)
+    interval = Interval(M, c, h, d)
 
     def crossing(i):
         """Where the response, outside the band at sample i, reaches its edge before sample i + 1."""

@@ -101,56 +101,57 @@ def balance(X):
     """
     X = np.abs(np.asarray(X, dtype=float))
     n = X.shape[0]
-    d = np.ones(n)
     if not np.all(np.isfinite(X)):
-        return d
+        return np.ones(n)
+    B = (X - np.diag(np.diag(X))).tolist()  # plain floats: these matrices are 7 x 7 at most
+    d = [1.0] * n
     for _ in range(40):
         changed = False
         for i in range(n):
-            B = X * d[None, :] / d[:, None]
-            c = float(np.sum(B[:, i]) - B[i, i])
-            r = float(np.sum(B[i, :]) - B[i, i])
+            c = sum(B[k][i] for k in range(n))
+            r = sum(B[i])
             if c == 0.0:
                 continue
-            if r == 0.0:
-                others = np.sum(B, axis=0) - np.diag(B)
-                others[i] = 0.0
-                target = float(np.max(others))
-                if target == 0.0:
-                    continue
-                f = 2.0 ** round(math.log2(target / c))
-                if f != 1.0:
-                    d[i] *= f
-                    changed = True
-                continue
-            f = 2.0 ** round(0.5 * math.log2(r / c))
-            if f != 1.0 and c * f + r / f < 0.95 * (c + r):
+            if r == 0.0:  # an input: its column to the largest of the others
+                target = max(sum(B[k][j] for k in range(n)) for j in range(n) if j != i) if n > 1 else 0.0
+                f = 2.0 ** round(math.log2(target / c)) if target > 0.0 else 1.0
+            else:
+                f = 2.0 ** round(0.5 * math.log2(r / c))
+                if not c * f + r / f < 0.95 * (c + r):
+                    f = 1.0
+            if f != 1.0:
                 d[i] *= f
-                changed = True
+                for k in range(n):
+                    B[k][i] *= f
+                    B[i][k] /= f
+                changed = r > 0.0 or changed
         if not changed:
             break
-    return d
+    return np.array(d)
 
 
 def expm(X):
     """``exp(X)`` by scaling and squaring of the Taylor series, after :func:`balance` (small matrices)."""
     X = np.asarray(X, dtype=float)
     d = balance(X)
-    Xb = X * d[None, :] / d[:, None]
-    s = _halvings(Xb)
-    E = _taylor_terms(Xb / 2.0**s).sum(axis=0)
+    return _expm_balanced(X * d[None, :] / d[:, None]) * d[:, None] / d[None, :]
+
+
+def _expm_balanced(X):
+    s = _halvings(X)
+    E = _taylor_terms(X / 2.0**s).sum(axis=0)
     for _ in range(s):
         E = E @ E
-    return E * d[:, None] / d[None, :]
+    return E
 
 
-def step_samples(M, z0, h, count):
-    """The augmented states ``z(k h)``, k = 0..count-1: shape (count, n + 1)."""
-    d = balance(M)
+def step_samples(M, z0, h, count, d=None):
+    """The augmented states ``z(k h)``, k = 0..count-1: shape (count, n + 1) (``d``: :func:`balance` of M)."""
+    d = balance(M) if d is None else d
     Mb = M * d[None, :] / d[:, None]  # in the balanced states z / d
     Z = np.empty((count, len(z0)))
     Z[0] = z0 / d
-    power = expm(Mb * h)  # E^m, m = 1, 2, 4, ...
+    power = _expm_balanced(Mb * h)  # E^m, m = 1, 2, 4, ...
     m = 1
     while m < count:
         k = min(m, count - m)
@@ -170,9 +171,9 @@ class Interval:
     polynomial in ``u`` in [0, 1], coefficients in ascending powers.
     """
 
-    def __init__(self, M, c, h):
+    def __init__(self, M, c, h, d=None):
         self.h = float(h)
-        self._d = balance(M)
+        self._d = balance(M) if d is None else d  # d: balance(M), when known
         Mb = M * self._d[None, :] / self._d[:, None]  # in the balanced states z / d
         self.count = 2 ** _halvings(Mb * self.h)
         self.width = self.h / self.count

@@ -11,7 +11,7 @@ import numpy as np
 
 from . import new_figure
 
-__all__ = ["plot_design", "plot_sensitivity"]
+__all__ = ["DRAWN_SAMPLES", "visible_samples", "plot_design", "plot_sensitivity"]
 
 _LOG_TICKS = (1, 2, 3, 5, 7, 10, 15, 20, 30, 50, 70, 100, 150, 200, 300, 500, 700, 1000, 2000, 5000)
 _PARAM_TEX = {"k_p": r"k_p", "T_sigma": r"T_\Sigma"}
@@ -20,6 +20,24 @@ _PARAM_TEX = {"k_p": r"k_p", "T_sigma": r"T_\Sigma"}
 # than half the time of drawing the figure.
 _DESIGN_MARGINS = dict(left=0.075, right=0.985, bottom=0.075, top=0.93, wspace=0.25, hspace=0.28)
 _SENSITIVITY_MARGINS = dict(left=0.09, right=0.98, bottom=0.075, top=0.95, hspace=0.18)
+# A response of more samples than this is drawn through the smallest and the largest sample of
+# each of half as many runs of samples: on a figure 1000 pixels wide the eye sees the same curve,
+# every peak included, and the drawing does not grow with --points (up to 1e6).
+DRAWN_SAMPLES = 4000
+
+
+def visible_samples(t, y):
+    """``(t, y)`` as drawn: all of it up to :data:`DRAWN_SAMPLES`, else each run's extremes, in time order."""
+    n = len(t)
+    if n <= DRAWN_SAMPLES:
+        return t, y
+    runs = DRAWN_SAMPLES // 2
+    size = -(-n // runs)
+    padded = np.concatenate([y, np.full(runs * size - n, y[-1])]).reshape(runs, size)
+    start = np.arange(runs) * size
+    keep = np.concatenate([[0, n - 1], start + np.argmin(padded, axis=1), start + np.argmax(padded, axis=1)])
+    keep = np.unique(np.minimum(keep, n - 1))
+    return t[keep], y[keep]
 
 
 def _filter_title(ref_filter):
@@ -68,11 +86,11 @@ def plot_sensitivity(response):
     fig.subplots_adjust(**_SENSITIVITY_MARGINS)
     top, bottom = axes[:, 0]
     a = _PARAM_TEX[r.param]
-    top.plot(r.time, r.y, color="C0", label=r"nominal $y_0$")
+    top.plot(*visible_samples(r.time, r.y), color="C0", label=r"nominal $y_0$")
     if r.delta is not None:
         change = f"{100 * r.delta:+g} %"
-        top.plot(r.time, r.y_perturbed, color="C3", label=rf"true $y$, ${a}$ {change}")
-        top.plot(r.time, r.y_predicted, color="C2", ls="--",
+        top.plot(*visible_samples(r.time, r.y_perturbed), color="C3", label=rf"true $y$, ${a}$ {change}")
+        top.plot(*visible_samples(r.time, r.y_predicted), color="C2", ls="--",
                  label=rf"prediction $y_0 + \sigma\,\Delta {a}$, ${a}$ {change}")
     top.set_ylabel("y")
     top.legend(loc="best")
@@ -80,7 +98,7 @@ def plot_sensitivity(response):
                   f"$T_{{\\Sigma 0}}$ = {r.loop.T_sigma0:g} s, $k_{{p0}}$ = {r.loop.k_p0:g})")
     labels = (r"$\sigma = \lambda_1$", r"$\lambda_2$", r"$\lambda_3$")
     for i, (values, label) in enumerate(zip(r.lambdas, labels)):
-        bottom.plot(r.time, values, color=f"C{i}", lw=2.0 if i == 0 else 1.0, label=label)
+        bottom.plot(*visible_samples(r.time, values), color=f"C{i}", lw=2.0 if i == 0 else 1.0, label=label)
     bottom.set_ylabel(rf"$\partial x_j / \partial {a}$")
     bottom.set_xlabel("time (s)")
     bottom.legend(loc="best")
