@@ -115,7 +115,16 @@ def resolvable(beta, ref_filter="none", band=DEFAULT_BAND):
     kind = filter_kind(ref_filter)
     if beta <= (GOLDEN_RATIO_SQUARED if kind == REF_FILTER_16 else 1.0):
         return False
-    poles = np.linalg.eigvals(_loop(kind, beta)[0])
+    return _resolved(_loop_and_poles(kind, beta)[1], band)
+
+
+def _loop_and_poles(kind, beta):
+    """:func:`_loop` and its poles."""
+    system = _loop(kind, beta)
+    return system, np.linalg.eigvals(system[0])
+
+
+def _resolved(poles, band):
     return bool(np.all(poles.real < 0.0)) and _grid_length(poles, band)[1] <= _MAX_SAMPLES
 
 
@@ -173,9 +182,9 @@ def step_indices(sys, band=DEFAULT_BAND):
     return _step_indices(A, B, C, D, band)
 
 
-def _step_indices(A, B, C, D, band):
-    """:func:`step_indices` of the state-space system ``(A, B, C, D)``."""
-    poles = np.linalg.eigvals(A)
+def _step_indices(A, B, C, D, band, poles=None):
+    """:func:`step_indices` of the state-space system ``(A, B, C, D)`` (``poles``: its poles, when known)."""
+    poles = np.linalg.eigvals(A) if poles is None else poles
     if not np.all(poles.real < 0.0):
         raise ParameterError("the system is not stable: its step response does not settle")
     final = float(D[0, 0] - C[0] @ np.linalg.solve(A, B[:, 0]))  # the DC gain
@@ -243,8 +252,14 @@ def performance_indices(beta, ref_filter="none", band=DEFAULT_BAND):
     (43.4, 36.87)
     """
     beta = require_design_beta(beta, allow_max=True)
-    require_resolvable(beta, ref_filter, require_band(band))
-    s = _step_indices(*_loop(ref_filter, beta), band)
+    kind = filter_kind(ref_filter)
+    band = require_band(band)
+    system, poles = None, None
+    if beta > (GOLDEN_RATIO_SQUARED if kind == REF_FILTER_16 else 1.0):
+        system, poles = _loop_and_poles(kind, beta)
+    if system is None or not _resolved(poles, band):
+        require_resolvable(beta, kind, band)  # raises, saying the smallest beta that is
+    s = _step_indices(*system, band, poles)
     return PerformanceIndices(beta, s.overshoot_pct, s.settling_time, s.first_settling_time,
                               phase_margin_closed_form(beta))
 
