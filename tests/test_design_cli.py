@@ -78,7 +78,7 @@ def finished(process, timeout=60):
 
 
 def test_tune_as_a_real_process():
-    # the two processes side by side: each spends most of its second importing python-control
+    # the two processes side by side (tune imports neither python-control nor matplotlib)
     started = [subprocess.Popen([sys.executable, "-m", "wmr_cosim", *argv], cwd=ROOT, stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True)
                for argv in (PAPER_TUNE + ["--json"], PAPER_TUNE[:1] + ["--beta", "25"] + PAPER_TUNE[3:])]

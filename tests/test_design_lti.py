@@ -62,13 +62,11 @@ def test_realisation_is_python_controls(kind, beta):
         np.testing.assert_array_equal(ours, scipys)
 
 
-@pytest.mark.parametrize("kind", FILTERS)
-@pytest.mark.parametrize("beta", BETAS)
+@pytest.mark.parametrize("kind, beta", [(k, b) for k in FILTERS for b in BETAS if k != "16" or b > 2.62])
 def test_sampled_step_response_is_python_controls(kind, beta):
     """y on a grid of 4001 samples against control.step_response: 1e-12 (the two recurrences differ in
-    the order of their sums only; the response is of order 1 and the error grows like log2 N vs N eps)."""
-    if kind == "16" and beta <= 2.62:
-        pytest.skip("(16) needs beta > 2.618")
+    the order of their sums only; the response is of order 1 and the error grows like log2 N vs N eps).
+    (16) exists only for beta > 2.618."""
     num, den = filtered_closed_loop_coefficients(kind, beta, 1.0)
     T = np.linspace(0.0, 60.0 * beta, 4001)
     M, z0, c = augmented(*controllable_form(num, den))
