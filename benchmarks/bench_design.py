@@ -107,6 +107,8 @@ def main(argv=None):
             o, n = times[name, "old"], times[name, "new"]
             print(f"{name:26} {statistics.median(o):10.3f} {min(o):8.3f} {statistics.median(n):10.3f} "
                   f"{min(n):8.3f} {statistics.median(o) / statistics.median(n):9.2f} {min(o) / min(n):9.2f}")
+        print("every run, new:", "; ".join(f"{name} " + " ".join(f"{t:.2f}" for t in times[name, "new"])
+                                           for name in COMMANDS))
 
         a, b = _numbers(old, out), _numbers(None, out)
         print("\nlargest differences, old against new, full precision")
