@@ -51,7 +51,7 @@ def test_a_signal_stops_the_run_and_keeps_what_it_computed(paper_ssp, tmp_path, 
     try:
         assert "1000000 steps" in process.stdout.readline()  # printed once the FMUs are unpacked and checked
         assert any(tmp.glob("wmr_ssp_*"))  # the SSP is unpacked for the run (the FMUs in the user's cache)
-        _wait_for_cpu(process.pid, 0.9)  # imports, unpacking and instantiation take about 0.5 s of CPU, then it steps
+        _wait_for_cpu(process.pid, 0.7)  # imports and instantiation take about 0.4 s of CPU (the FMUs unpacked), then it steps
         process.send_signal(signum)
         _, err = process.communicate(timeout=30)
     finally:

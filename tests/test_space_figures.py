@@ -73,6 +73,18 @@ def test_the_animation_is_a_gif_of_the_frames_asked(result, tmp_path):
 
 def test_run_animate_writes_the_animation_with_the_results(fmu_dir, tmp_path, capsys):
     status = main(["run", str(fmu_dir / SSP_NAME), "--out", str(tmp_path), "--stop-time", "50", "--no-plots",
-                   "--animate", "--quiet"])
+                   "--animate", "5", "--quiet"])
     assert status == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["animation.gif", "results.csv", "summary.json"]
+    with Image.open(tmp_path / "animation.gif") as gif:
+        assert gif.n_frames == 5
+
+
+@pytest.mark.parametrize("frames, message", [("1", "1 frames is not allowed: from 2 to 5000"),
+                                             ("many", "'many' is not a whole number of frames")])
+def test_a_bad_number_of_frames_is_refused_by_name(tmp_path, capsys, frames, message):
+    with pytest.raises(SystemExit) as e:
+        main(["run", "--out", str(tmp_path), "--animate", frames])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1

@@ -2,6 +2,7 @@
 
 import signal
 import sys
+import argparse
 from pathlib import Path
 
 from . import add_command
@@ -47,9 +48,25 @@ def add_commands(subparsers):
                    help="run the system from the core math of its components, without FMUs (same parameters, order "
                    "and columns)")
     p.add_argument("--no-plots", action="store_true", help="do not write the figures")
-    p.add_argument("--animate", action="store_true",
-                   help="also write animation.gif, the run as an animation (the robot, its trail and the people)")
+    p.add_argument("--animate", nargs="?", const=ANIMATION_FRAMES, type=_frames, metavar="FRAMES",
+                   help="also write animation.gif, the run as an animation (the robot, its trail and the people) "
+                   f"in FRAMES frames, 2 to {MAX_FRAMES} (default {ANIMATION_FRAMES})")
     p.add_argument("--quiet", action="store_true", help="print only errors")
+
+
+ANIMATION_FRAMES = 120
+MAX_FRAMES = 5000
+
+
+def _frames(text):
+    """The number of frames of ``--animate``: a whole number from 2 to MAX_FRAMES."""
+    try:
+        frames = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of frames") from None
+    if not 2 <= frames <= MAX_FRAMES:
+        raise argparse.ArgumentTypeError(f"{frames} frames is not allowed: from 2 to {MAX_FRAMES}")
+    return frames
 
 
 def _listing(inputs):
@@ -156,7 +173,7 @@ def _run(args, stop):
             if not args.no_plots:
                 figures.extend(write_figures(result, out))
             if args.animate:
-                figures.append(write_animation(result, out / ANIMATION))
+                figures.append(write_animation(result, out / ANIMATION, frames=args.animate))
     # results.csv, the figures and summary.json replace the earlier ones together: a signal before the
     # last is written leaves all of them as they were, one during the renames takes effect after them.
     # While they are written a signal is only noted and acted on between two files (raised inside
