@@ -93,6 +93,7 @@ def _shipped_files(component):
         (PACKAGE_DIR / "components" / "__init__.py", "components/__init__.py"),
         (PACKAGE_DIR / "components" / "interface.py", "components/interface.py"),
         (PACKAGE_DIR / "components" / "fmi2.py", "components/fmi2.py"),
+        (PACKAGE_DIR / "components" / "fmu_slave.py", "components/fmu_slave.py"),
         (_folder(component) / "__init__.py", f"components/{_folder(component).name}/__init__.py"),
         (_folder(component) / "component.py", f"components/{_folder(component).name}/component.py"),
     ]

@@ -29,7 +29,7 @@ from pathlib import Path
 __all__ = ["SOURCE", "REFUSAL_VR", "LoaderPlan", "loader_plan", "real_library_name", "compile_loader",
            "fmi_headers", "MANIFEST_MEMBER"]
 
-from ..fmi2 import LOADER_MANIFEST, REFUSAL_VR
+from ..fmu_slave import LOADER_MANIFEST, REFUSAL_VR
 
 SOURCE = Path(__file__).resolve().parent / "fmi2_loader.c"
 MANIFEST_MEMBER = f"resources/{LOADER_MANIFEST}"
