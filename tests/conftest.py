@@ -46,6 +46,20 @@ def fmu_dir(cli_build):
 
 
 @pytest.fixture(scope="session")
+def fmu3_dir(tmp_path_factory):
+    """``wmr-cosim build --fmi 3 --out DIR`` run in-process once per session: DIR/fmi3, with the
+    four FMI 3.0 FMUs, their reference results and paper_case.ssp (SSP 2.0)."""
+    from wmr_cosim.cli import main
+
+    folder = tmp_path_factory.mktemp("build3") / "fmus"
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        status = main(["build", "--out", str(folder), "--fmi", "3"])
+    assert status == 0, out.getvalue()
+    return folder / "fmi3"
+
+
+@pytest.fixture(scope="session")
 def paper_ssp(fmu_dir):
     return write_paper_case(fmu_dir).path
 

@@ -1,4 +1,9 @@
-"""Packing the components as FMI 2.0 co-simulation FMUs with pythonfmu.
+"""Packing the components as FMI 2.0 co-simulation FMUs with pythonfmu, and as FMI 3.0 ones with pythonfmu3.
+
+Both are made from the same declarations and blocks: an FMU of either version carries the
+core, the declaration, :mod:`.interface`, :mod:`.fmu_slave` and its version's glue
+(:mod:`.fmi2` or :mod:`.fmi3`).  The FMI 3.0 FMUs have the same file names as the FMI 2.0
+ones; ``wmr-cosim build`` puts them in the subfolder ``fmi3`` of its output folder.
 
 An FMU carries its own copy of the code it runs, so that it loads in any host with a
 Python 3 interpreter and nothing else installed: the slave module, the core math and
@@ -68,10 +73,26 @@ def _entry_module_name(component, fingerprint):
     return f"{component.model_name}_{fingerprint[:12]}"
 
 
-def _options(component):
+FMI_VERSIONS = (2, 3)
+FMI3_FOLDER = "fmi3"  # of an output folder: where the FMI 3.0 FMUs and their SSP go
+
+
+def _options(component, fmi=2):
     # A sampled component accepts only whole multiples of its sampling period as communication step.
+    state = "FMUstate" if fmi == 2 else "FMUState"
     return {"canHandleVariableCommunicationStepSize": not component.sampled,
-            "canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
+            f"canGetAndSet{state}": True, f"canSerialize{state}": True}
+
+
+def _library(fmi):
+    """The pythonfmu of FMI version ``fmi``: (module, name)."""
+    if fmi == 2:
+        import pythonfmu
+
+        return pythonfmu, "pythonfmu"
+    import pythonfmu3
+
+    return pythonfmu3, "pythonfmu3"
 
 
 @dataclass(frozen=True)
@@ -86,13 +107,13 @@ def fmu_path(out_dir, name):
     return Path(out_dir) / f"{COMPONENTS[name].model_name}.fmu"
 
 
-def _shipped_files(component):
+def _shipped_files(component, fmi=2):
     """(source path, path inside the runtime package) of every module the FMU needs."""
     files = [(PACKAGE_DIR / "core" / f.name, f"core/{f.name}") for f in sorted((PACKAGE_DIR / "core").glob("*.py"))]
     files += [
         (PACKAGE_DIR / "components" / "__init__.py", "components/__init__.py"),
         (PACKAGE_DIR / "components" / "interface.py", "components/interface.py"),
-        (PACKAGE_DIR / "components" / "fmi2.py", "components/fmi2.py"),
+        (PACKAGE_DIR / "components" / f"fmi{fmi}.py", f"components/fmi{fmi}.py"),
         (PACKAGE_DIR / "components" / "fmu_slave.py", "components/fmu_slave.py"),
         (_folder(component) / "__init__.py", f"components/{_folder(component).name}/__init__.py"),
         (_folder(component) / "component.py", f"components/{_folder(component).name}/component.py"),
@@ -130,6 +151,20 @@ def _entry_module(component, package):
             f"{name}.hold_namespace(globals())\n")
 
 
+def _entry_module_fmi3(component, package):
+    """The text of pythonfmu3's entry module: the component's slave class.
+
+    pythonfmu3 imports it once per process and finds the class by its text, a ``class`` line
+    with a base named ``Fmi3Slave`` (``findClassName`` in its PySlaveInstance.cpp)."""
+    name = component.slave_class_name
+    folder = _folder(component).name
+    return (f'"""Slave of the {component.model_name} FMU: the declaration in component.py behind FMI 3.0."""\n\n'
+            f"from {package}.components.fmi3 import Fmi3Slave\n"
+            f"from {package}.components.{folder}.component import COMPONENT\n\n\n"
+            f"class {name}(Fmi3Slave):\n"
+            "    COMPONENT = COMPONENT\n")
+
+
 def _slave_module(component):
     """The text of the FMU's slave module: the slave class of the component's declaration."""
     name = component.slave_class_name
@@ -140,33 +175,36 @@ def _slave_module(component):
             "    COMPONENT = COMPONENT\n")
 
 
-def _stage(component, stage_dir, fingerprint=_UNNAMED):
+def _stage(component, stage_dir, fingerprint=_UNNAMED, fmi=2):
     """Write pythonfmu's slave module and the runtime package into ``stage_dir``; return the slave path.
 
-    The slave class's module goes inside the package, as ``components/<folder>/<model>.py``."""
+    FMI 2.0: the slave class's module goes inside the package, as ``components/<folder>/<model>.py``;
+    FMI 3.0: the entry module defines it."""
     package_name = _runtime_package(component, fingerprint)
     package = stage_dir / package_name
     (package / "components").mkdir(parents=True)
     (package / "__init__.py").write_text(f'"""Code of the {component.model_name} FMU (a copy of wmr_cosim)."""\n')
-    for source, target in _shipped_files(component):
+    for source, target in _shipped_files(component, fmi):
         destination = package / target
         destination.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(source, destination)
+    entry = stage_dir / f"{_entry_module_name(component, fingerprint)}.py"
+    if fmi == 3:
+        entry.write_text(_entry_module_fmi3(component, package_name))
+        return entry
     (package / "components" / _folder(component).name / f"{component.model_name}.py").write_text(
         _slave_module(component))
-    entry = stage_dir / f"{_entry_module_name(component, fingerprint)}.py"
     entry.write_text(_entry_module(component, package_name))
     return entry
 
 
-def fingerprint_of(stage_dir, component, plan):
+def fingerprint_of(stage_dir, component, plan, fmi=2):
     """SHA-256 over the staged files, the loader, the pythonfmu version and the build options.
 
     Taken over a stage made with the names of :data:`_UNNAMED`: the names derive from it."""
-    import pythonfmu
-
+    library, name = _library(fmi)
     digest = hashlib.sha256()
-    digest.update(f"pythonfmu {pythonfmu.__version__}\n{sorted(_options(component).items())}\n".encode())
+    digest.update(f"{name} {library.__version__}\n{sorted(_options(component, fmi).items())}\n".encode())
     digest.update(plan.fingerprint().encode())
     for path in sorted(p for p in stage_dir.rglob("*.py")):
         digest.update(path.relative_to(stage_dir).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
@@ -212,13 +250,14 @@ def _isolated_imports(component, fingerprint):
                 del sys.modules[name]
 
 
-def build_fmu(name, out_dir, force=False):
-    """Build the FMU of component ``name`` into ``out_dir`` unless it is up to date.
+def build_fmu(name, out_dir, force=False, fmi=2):
+    """Build the FMI ``fmi`` (2 or 3) FMU of component ``name`` into ``out_dir`` unless it is up to date.
 
     Returns a :class:`BuildResult`.
     """
-    from pythonfmu.builder import FmuBuilder
-
+    if fmi not in FMI_VERSIONS:
+        raise ValueError(f"FMI version {fmi!r}: only 2 and 3 are built")
+    FmuBuilder = _library(fmi)[0].FmuBuilder
     component = COMPONENTS[name]
     out_dir = Path(out_dir)
     target = fmu_path(out_dir, name)
@@ -226,31 +265,35 @@ def build_fmu(name, out_dir, force=False):
         tmp = Path(tmp)
         unnamed = tmp / "unnamed"
         unnamed.mkdir()
-        _stage(component, unnamed)
-        plan = loader.loader_plan()
+        _stage(component, unnamed, fmi=fmi)
+        plan = loader.loader_plan(fmi)
         warning = None if plan.problem is None else (
             f"{target.name} runs only in hosts with a Python interpreter: {plan.problem}")
-        fingerprint = fingerprint_of(unnamed, component, plan)
+        fingerprint = fingerprint_of(unnamed, component, plan, fmi)
         if not force and target.exists() and fingerprint_in(target) == fingerprint:
             return BuildResult(target, built=False, warning=warning)
         stage_dir = tmp / "stage"
         stage_dir.mkdir()
-        slave = _stage(component, stage_dir, fingerprint)
+        slave = _stage(component, stage_dir, fingerprint, fmi)
         doc_dir = tmp / "documentation"
         _documentation(component, doc_dir)
         partial = tmp / target.name
+        dest = partial if fmi == 2 else tmp / "pythonfmu3"  # pythonfmu3 takes a folder
         with _isolated_imports(component, fingerprint):
             FmuBuilder.build_FMU(
                 slave,
-                dest=partial,
+                dest=dest,
                 project_files=[stage_dir / _runtime_package(component, fingerprint)],
                 documentation_folder=doc_dir,
-                **_options(component),
+                **_options(component, fmi),
             )
+        if fmi == 3:
+            partial = dest / target.name
         with zipfile.ZipFile(partial) as z:
-            guid = ET.fromstring(z.read("modelDescription.xml")).get("guid")
+            root = ET.fromstring(z.read("modelDescription.xml"))
+        guid = root.get("guid" if fmi == 2 else "instantiationToken")
         if plan.problem is None:
-            partial = _install_loader(partial, plan, tmp, guid)
+            partial = _install_loader(partial, plan, tmp, guid, fmi)
         with zipfile.ZipFile(partial, "a") as z:
             z.writestr(FINGERPRINT_MEMBER, json.dumps({"fingerprint": fingerprint, "guid": guid}) + "\n")
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -259,26 +302,32 @@ def build_fmu(name, out_dir, force=False):
     return BuildResult(target, built=True, warning=warning)
 
 
-def _install_loader(fmu, plan, tmp, guid):
+_TABLE_TYPES = {"Float64": "Real", "Int32": "Integer"}  # FMI 3.0 element -> the declaration's type
+
+
+def _install_loader(fmu, plan, tmp, guid, fmi=2):
     """A copy of ``fmu`` whose linux64 binary is the loader (checking ``guid``), pythonfmu's library beside it."""
     with zipfile.ZipFile(fmu) as z:
         root = ET.fromstring(z.read("modelDescription.xml"))
         identifier = root.find("CoSimulation").get("modelIdentifier")
+        # (valueReference, name, the table's type, causality); FMI 3.0 names the type by the element
+        type_of = (lambda sv: next(iter(sv)).tag) if fmi == 2 else (lambda sv: _TABLE_TYPES[sv.tag])
         variables = [
-            (int(sv.get("valueReference")), sv.get("name"), next(iter(sv)).tag, sv.get("causality", "local"))
+            (int(sv.get("valueReference")), sv.get("name"), type_of(sv), sv.get("causality", "local"))
             for sv in root.find("ModelVariables")
         ]
-        binary = f"binaries/linux64/{identifier}.so"
+        folder = f"binaries/{loader.PLATFORM_FOLDERS[fmi]}"
+        binary = f"{folder}/{identifier}.so"
         compiled = loader.compile_loader(identifier, variables, tmp / f"{identifier}.so", plan, tmp, guid)
         manifest = {"libpython": plan.libpython, "python": f"{sys.version_info[0]}.{sys.version_info[1]}",
-                    "library": f"binaries/linux64/{loader.real_library_name(identifier)}",
+                    "library": f"{folder}/{loader.real_library_name(identifier)}",
                     "environment": "WMR_COSIM_LIBPYTHON"}
         result = tmp / f"with_loader_{fmu.name}"
         with zipfile.ZipFile(result, "w", zipfile.ZIP_DEFLATED) as out:
             for info in z.infolist():
                 data = z.read(info)
                 if info.filename == binary:
-                    out.writestr(f"binaries/linux64/{loader.real_library_name(identifier)}", data)
+                    out.writestr(f"{folder}/{loader.real_library_name(identifier)}", data)
                     out.write(compiled, binary)
                 else:
                     out.writestr(info, data)
@@ -286,6 +335,6 @@ def _install_loader(fmu, plan, tmp, guid):
     return result
 
 
-def build_all(out_dir, force=False):
-    """Build the FMUs of all components; returns a list of :class:`BuildResult`."""
-    return [build_fmu(name, out_dir, force=force) for name in COMPONENTS]
+def build_all(out_dir, force=False, fmi=2):
+    """Build the FMI ``fmi`` FMUs of all components into ``out_dir``; returns a list of :class:`BuildResult`."""
+    return [build_fmu(name, out_dir, force=force, fmi=fmi) for name in COMPONENTS]

@@ -65,6 +65,9 @@ class SlaveBehaviour:
     ERROR_STATUS = None
     TYPE_NAMES = {"Real": "Real", "Integer": "Integer"}
     GET_STATE_CALL = "GetFMUstate"
+    # True where the library passes a refused step on as an error status by itself (pythonfmu3;
+    # pythonfmu 0.7 makes it fmi2Discard, which only the loader turns into fmi2Error).
+    STEP_HAS_STATUS = False
     SET_STATE_CALL = "SetFMUstate"
 
     def __init__(self, **kwargs):
@@ -161,8 +164,8 @@ class SlaveBehaviour:
             self.step(current_time, step_size)
         except (StepRefused, WmrError) as e:
             self._report(e)
-            if isinstance(e, StepRefused) or self._behind_loader:
-                return False  # behind the loader: an error status, the instance stays usable
+            if isinstance(e, StepRefused) or self._behind_loader or self.STEP_HAS_STATUS:
+                return False  # an error status, the instance stays usable
             raise
         except Exception as e:
             self._report(e)
@@ -239,7 +242,7 @@ class SlaveBehaviour:
             fetch = operator.attrgetter(*names)
             return lambda: list(fetch(self))
         for spec, _ in specs:
-            if spec.causality in ("output", "calculatedParameter"):
+            if spec.causality not in ("input", "parameter"):
                 raise ValueError(f"{spec.name} is a {spec.causality}: it cannot be set")
             if spec.causality == "parameter" and self.initialized:
                 raise ValueError(f"parameter {spec.name} is fixed: it cannot change after initialization")

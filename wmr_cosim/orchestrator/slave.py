@@ -134,9 +134,10 @@ def _one_line(text):
 
 def _fmu_member(name):
     """Whether an FMU member is needed to run it here: the model description, the resources and
-    this platform's binaries (not the documentation, the sources or other platforms' binaries)."""
+    this platform's binaries, by FMI 2.0's or FMI 3.0's name of the platform (not the documentation,
+    the sources or other platforms' binaries)."""
     return (name == "modelDescription.xml" or name.startswith("resources/")
-            or name.startswith(f"binaries/{fmpy.platform}/"))
+            or name.startswith(f"binaries/{fmpy.platform}/") or name.startswith(f"binaries/{fmpy.platform_tuple}/"))
 
 
 def extracted_fmu(fmu_path, limits=None, label=None):

@@ -32,6 +32,9 @@ __all__ = ["SOURCE", "REFUSAL_VR", "LoaderPlan", "loader_plan", "real_library_na
 from ..fmu_slave import LOADER_MANIFEST, REFUSAL_VR
 
 SOURCE = Path(__file__).resolve().parent / "fmi2_loader.c"
+SOURCES = {2: SOURCE, 3: SOURCE.with_name("fmi3_loader.c")}
+# binaries/<folder> of the Linux x86-64 binary: FMI 2.0's platform name, FMI 3.0's
+PLATFORM_FOLDERS = {2: "linux64", 3: "x86_64-linux"}
 MANIFEST_MEMBER = f"resources/{LOADER_MANIFEST}"
 
 
@@ -43,13 +46,26 @@ class LoaderPlan:
     libpython: str | None  # the full path of the building Python's shared library
     soname: str | None
     problem: str | None  # None: the loader can be built
+    fmi: int = 2
+
+    @property
+    def source(self):
+        return SOURCES[self.fmi]
 
     def fingerprint(self):
-        return f"loader {self.compiler} {self.libpython} {self.soname} {SOURCE.read_bytes().hex()}\n"
+        source = self.source.read_bytes().hex() if self.source.exists() else "none"
+        return f"loader {self.compiler} {self.libpython} {self.soname} {source}\n"
 
 
-def loader_plan():
-    """The :class:`LoaderPlan` of this machine and Python."""
+def loader_plan(fmi=2):
+    """The :class:`LoaderPlan` of this machine and Python for FMI version ``fmi``."""
+    plan = _machine_plan()
+    if plan.problem is None and not SOURCES[fmi].exists():
+        plan = LoaderPlan(plan.compiler, None, None, f"no loader for FMI {fmi}.0 in this version")
+    return LoaderPlan(plan.compiler, plan.libpython, plan.soname, plan.problem, fmi)
+
+
+def _machine_plan():
     cc = os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc"
     compiler = shutil.which(cc.split()[0]) or shutil.which("cc")
     soname = sysconfig.get_config_var("INSTSONAME")
@@ -115,7 +131,7 @@ def compile_loader(model_identifier, variables, out_path, plan, work_dir, guid):
     command = [
         plan.compiler, "-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-format-truncation",
         "-fvisibility=hidden", "-Wl,-z,nodelete", f"-I{fmi_headers()}", f"-I{work_dir}",
-        '-DWMR_TABLE="wmr_table.h"', "-o", str(out_path), str(SOURCE), "-ldl", "-lpthread", "-lm",
+        '-DWMR_TABLE="wmr_table.h"', "-o", str(out_path), str(plan.source), "-ldl", "-lpthread", "-lm",
     ]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
