@@ -22,7 +22,7 @@ __all__ = ["simulate_in_process"]
 
 
 def _start(var):
-    if var.type in ("Integer", "Enumeration"):
+    if var.type in ("Integer", "Enumeration", "Int32"):
         return int(var.start)
     return float(var.start)
 

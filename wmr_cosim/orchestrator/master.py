@@ -150,8 +150,7 @@ class Execution:
             slave = FmuSlave(e.name, e.fmu_path, e.md, self.log)
             self.slaves[e.name] = slave
             self._guard(slave.instantiate)
-            self._guard(slave.call, "fmi2SetupExperiment", slave.fmu.setupExperiment, None, self.start_time,
-                        self.stop_time)
+            self._guard(slave.setup_experiment, self.start_time, self.stop_time)
         self._prepare()
 
     def _prepare(self):
@@ -169,14 +168,15 @@ class Execution:
             out_vr = (ctypes.c_uint * max(1, n_out))(*[variables[o].valueReference for o in e.outputs])
             in_buf = (ctypes.c_double * max(1, n_in))()
             out_ptr = ctypes.cast(ctypes.byref(self.values, 8 * self._offset[name]), ctypes.POINTER(ctypes.c_double))
-            self._plan.append((slave.fmi2SetReal, slave.fmi2DoStep, slave.fmi2GetReal, slave.component, in_vr, n_in,
+            # FMI 2.0 and 3.0 alike: the slave's raw calls in FMI 2.0's shape (orchestrator.slave)
+            self._plan.append((slave.set_real, slave.do_step, slave.get_real, slave.component, in_vr, n_in,
                                in_buf, gather, out_vr, n_out, out_ptr, slave))
 
     def initialize(self):
         """Parameters, initial values through the connections, then leave initialization mode."""
         for e in self.system.elements:
             slave = self.slaves[e.name]
-            self._guard(slave.call, "fmi2EnterInitializationMode", slave.fmu.enterInitializationMode)
+            self._guard(slave.enter_initialization_mode)
             if e.parameters:
                 self._guard(slave.set_values, dict(e.parameters))
         # Outputs known in initialization mode (e.g. the plant's initial state) reach their inputs,
@@ -188,7 +188,7 @@ class Execution:
             self._read_outputs(step)
         for name in self.order:
             slave = self.slaves[name]
-            self._guard(slave.call, "fmi2ExitInitializationMode", slave.fmu.exitInitializationMode, user_error=True)
+            self._guard(slave.exit_initialization_mode, user_error=True)
         for step in self._plan:
             self._read_outputs(step)
         self.data[0] = np.ctypeslib.as_array(self.values)[: len(self.columns)]
@@ -198,7 +198,8 @@ class Execution:
         out = {}
         for e in self.system.elements:
             names = [v.name for v in e.md.modelVariables
-                     if v.causality in ("parameter", "calculatedParameter") and v.type in ("Real", "Integer")]
+                     if v.causality in ("parameter", "calculatedParameter")
+                     and v.type in ("Real", "Integer", "Float64", "Int32")]
             out[e.name] = self._guard(self.slaves[e.name].get_values, names) if names else {}
         return out
 
@@ -335,7 +336,7 @@ class Execution:
         reasons = [text for level, text in messages if level >= FMI_WARNING and "PyObject_CallMethod" not in text]
         t = self.times[failure.k]
         reason = "; ".join(reasons) if reasons else "the FMU gave no reason"
-        return SimulationError(f"{slave.name}: {failure.call} at t = {t:g} s failed: {reason}")
+        return SimulationError(f"{slave.name}: {slave.call_name(failure.call)} at t = {t:g} s failed: {reason}")
 
     def _status(self, slave, call, status, k):
         """:meth:`_check` outside the stepping loop: a failure becomes the SimulationError at once."""

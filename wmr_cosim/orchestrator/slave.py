@@ -1,8 +1,14 @@
-"""One FMU instance of the system, on fmpy's ``FMU2Slave``, with its FMI log and prepared calls.
+"""One FMU instance of the system, on fmpy's ``FMU2Slave`` or ``FMU3Slave``, with its FMI log and prepared calls.
 
 Besides fmpy's convenience methods (used for setup and initialization), a slave hands
 the master the raw FMI functions of its shared library: the stepping loop calls them
 with value-reference and value arrays prepared once, so a macro step allocates nothing.
+The master calls them in FMI 2.0's shape, ``set_real(c, vr, n, values)``,
+``do_step(c, t, h, flag)``, ``get_real(c, vr, n, values)``: for an FMI 2.0 FMU they are
+``fmi2SetReal``, ``fmi2DoStep`` and ``fmi2GetReal`` themselves; for an FMI 3.0 FMU,
+``fmi3SetFloat64``, ``fmi3DoStep`` and ``fmi3GetFloat64`` behind a closure that adds the
+arguments FMI 3.0 has more (the number of values; the step's output flags, in buffers
+made once).  So one master runs FMI 2.0, FMI 3.0, and systems mixing them.
 
 After a call returns ``fmi2Fatal`` the instance is abandoned: FMI 2.0 allows no call
 but ``fmi2FreeInstance`` then, and pythonfmu 0.7 has already released the instance's
@@ -35,6 +41,9 @@ from fmpy import calloc, free
 from fmpy.fmi1 import FMICallException, printLogMessage
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi3 import (FMU3Slave, fmi3Boolean, fmi3Float64, fmi3InstanceEnvironment, fmi3IntermediateUpdateCallback,
+                       fmi3LogMessageCallback, fmi3ValueReference)
+from fmpy.fmi3 import printLogMessage as print_fmi3_message
 
 from ..archive import safe_unpack
 from ..core.errors import UserError
@@ -63,6 +72,19 @@ def _dispatch(env, instance, status, category, message):
         log.record(instance, status, message)
 
 
+def _dispatch3(env, status, category, message):
+    """:func:`_dispatch` for FMI 3.0, whose logger is told no instance name: the instance
+    environment names the instance (:data:`_FMI3_INSTANCES`)."""
+    entry = _FMI3_INSTANCES.get(env or 0)
+    log = entry[0]() if entry else None
+    if log is None:
+        print_fmi3_message(env, status, category, message)
+    else:
+        log.record(entry[1], status, message)
+
+
+_FMI3_INSTANCES = {}  # instance environment -> (weak reference to its FmiLog, instance name as bytes)
+_FMI3_LOGGER = fmi3LogMessageCallback(_dispatch3)  # referenced for the life of the process
 _LOGS = weakref.WeakValueDictionary()  # component environment -> FmiLog
 _LOG_IDS = itertools.count(1)
 _PYTHON_LOGGER = fmi2CallbackLoggerTYPE(_dispatch)  # referenced for the life of the process
@@ -185,10 +207,11 @@ class FmuSlave:
         self.log = log
         self.fatal = False
         self.instantiated = False
+        self.fmi = 3 if model_description.fmiVersion.startswith("3.") else 2
         unzipdir = extracted_fmu(fmu_path)
         try:
             with _LOAD_LOCK:
-                self.fmu = FMU2Slave(
+                self.fmu = (FMU2Slave if self.fmi == 2 else FMU3Slave)(
                     guid=model_description.guid,
                     unzipDirectory=unzipdir,
                     modelIdentifier=model_description.coSimulation.modelIdentifier,
@@ -208,12 +231,48 @@ class FmuSlave:
                 self.fatal = True
             raise FmiCallFailed(self, what, e.status, self.log.take(self.name)) from None
 
+    def call_name(self, name):
+        """The name of the FMI call ``name`` (FMI 2.0's) in this FMU's version."""
+        return name if self.fmi == 2 else _FMI3_NAMES.get(name, name)
+
+    def setup_experiment(self, start_time, stop_time):
+        """fmi2SetupExperiment; FMI 3.0 has none: the times go with fmi3EnterInitializationMode."""
+        self.times = (start_time, stop_time)
+        if self.fmi == 2:
+            self.call("fmi2SetupExperiment", self.fmu.setupExperiment, None, start_time, stop_time)
+
+    def enter_initialization_mode(self):
+        if self.fmi == 2:
+            return self.call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
+        start, stop = self.times
+        return self.call("fmi3EnterInitializationMode", self.fmu.enterInitializationMode, None, start, stop)
+
+    def exit_initialization_mode(self):
+        return self.call(self.call_name("fmi2ExitInitializationMode"), self.fmu.exitInitializationMode)
+
+    def _instantiate3(self):
+        """fmi3InstantiateCoSimulation, with the process-wide logger and an environment naming this instance."""
+        self._environment = next(_LOG_IDS)
+        _FMI3_INSTANCES[self._environment] = (weakref.ref(self.log), self.name.encode("utf-8"))
+        fmu = self.fmu
+        none = (fmi3ValueReference * 0)()
+        fmu.component = fmu.fmi3InstantiateCoSimulation(
+            self.name.encode("utf-8"), self.md.guid.encode("utf-8"),
+            (os.path.join(fmu.unzipDirectory, "resources") + os.path.sep).encode("utf-8"),
+            fmi3Boolean(False), fmi3Boolean(True), fmi3Boolean(False), fmi3Boolean(False), none, 0,
+            fmi3InstanceEnvironment(self._environment), _FMI3_LOGGER, fmi3IntermediateUpdateCallback())
+        if not fmu.component:
+            raise Exception("Failed to instantiate FMU")
+
     def instantiate(self):
-        """fmi2Instantiate; an FMU that cannot be instantiated (its Python fails, say) is a UserError
-        with the FMU's own words."""
+        """fmi2Instantiate (fmi3InstantiateCoSimulation); an FMU that cannot be instantiated (its Python
+        fails, say) is a UserError with the FMU's own words."""
         try:
             with _LOAD_LOCK:
-                self.fmu.instantiate(False, self.log.callbacks, True)
+                if self.fmi == 2:
+                    self.fmu.instantiate(False, self.log.callbacks, True)
+                else:
+                    self._instantiate3()
         except Exception as e:  # fmpy: "Failed to instantiate model" when fmi2Instantiate returns NULL
             reason = "; ".join(_one_line(text) for level, text in self.log.take(self.name) if level >= FMI_WARNING)
             raise UserError(f"{self.name}: {self.fmu_path.name} cannot be instantiated: "
@@ -221,10 +280,17 @@ class FmuSlave:
         self.instantiated = True
         self.component = self.fmu.component
         dll = self.fmu.dll
-        # The raw functions, with the argument types fmpy set on them.
-        self.fmi2SetReal = dll.fmi2SetReal
-        self.fmi2GetReal = dll.fmi2GetReal
-        self.fmi2DoStep = dll.fmi2DoStep
+        # The raw functions, with the argument types fmpy set on them, in FMI 2.0's shape (module docstring).
+        if self.fmi == 2:
+            self.set_real, self.get_real, self.do_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
+            return
+        set_float64, get_float64, do_step = dll.fmi3SetFloat64, dll.fmi3GetFloat64, dll.fmi3DoStep
+        # eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime (none is used here)
+        self._step_flags = (fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64())
+        event, terminate, early, last = map(ctypes.byref, self._step_flags)
+        self.set_real = lambda c, vr, n, values: set_float64(c, vr, n, values, n)
+        self.get_real = lambda c, vr, n, values: get_float64(c, vr, n, values, n)
+        self.do_step = lambda c, t, h, no_set: do_step(c, t, h, no_set, event, terminate, early, last)
 
     def set_values(self, values):
         """Set variables by name: ``values`` maps name -> Python value of the variable's type."""
@@ -234,21 +300,18 @@ class FmuSlave:
             by_type.setdefault(v.type, ([], []))
             by_type[v.type][0].append(v.valueReference)
             by_type[v.type][1].append(value)
-        setters = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Enumeration": self.fmu.setInteger,
-                   "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}
         for type_name, (vrs, vals) in by_type.items():
-            self.call(f"fmi2Set{type_name}", setters[type_name], vrs, vals)
+            self.call(f"fmi{self.fmi}Set{type_name}", getattr(self.fmu, f"set{_CALL_TYPES[type_name]}"), vrs, vals)
 
     def get_values(self, names):
         """Get variables by name; returns a dict name -> value."""
-        getters = {"Real": self.fmu.getReal, "Integer": self.fmu.getInteger, "Enumeration": self.fmu.getInteger,
-                   "Boolean": self.fmu.getBoolean, "String": self.fmu.getString}
         out = {}
         by_type = {}
         for name in names:
             by_type.setdefault(self.variables[name].type, []).append(name)
         for type_name, group in by_type.items():
-            vals = self.call(f"fmi2Get{type_name}", getters[type_name], [self.variables[n].valueReference for n in group])
+            vals = self.call(f"fmi{self.fmi}Get{type_name}", getattr(self.fmu, f"get{_CALL_TYPES[type_name]}"),
+                             [self.variables[n].valueReference for n in group])
             out.update(zip(group, vals))
         return out
 
@@ -258,6 +321,7 @@ class FmuSlave:
 
     def close(self):
         """Terminate and free the instance; after a fatal error leave it alone (module docstring)."""
+        _FMI3_INSTANCES.pop(getattr(self, "_environment", None), None)
         if not self.instantiated or self.fatal:
             return
         try:
@@ -265,9 +329,18 @@ class FmuSlave:
                 self.fmu.terminate()
             except FMICallException:
                 pass
-            self.fmu.fmi2FreeInstance(self.component)  # the library stays loaded (module docstring)
+            free = self.fmu.fmi2FreeInstance if self.fmi == 2 else self.fmu.fmi3FreeInstance
+            free(self.component)  # the library stays loaded (module docstring)
         finally:
             self.instantiated = False
+
+
+# A variable's type -> the type in the name of fmpy's get/set method for it (FMI 2.0 and 3.0)
+_CALL_TYPES = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean",
+               "String": "String", "Float64": "Float64", "Int32": "Int32"}
+# FMI 2.0's names of the calls the master makes -> FMI 3.0's
+_FMI3_NAMES = {"fmi2SetReal": "fmi3SetFloat64", "fmi2GetReal": "fmi3GetFloat64", "fmi2DoStep": "fmi3DoStep",
+               "fmi2ExitInitializationMode": "fmi3ExitInitializationMode"}
 
 
 class FmiCallFailed(Exception):

@@ -15,6 +15,11 @@ Loading checks everything that can be checked before any FMU runs:
   an FMU without the loader would not notice).
 
 The Gauss-Seidel order is derived from the connections (:func:`derive_order`).
+
+FMUs may be FMI 2.0 or FMI 3.0, in one system too.  Types are compared by kind
+(:func:`type_kind`): FMI 3.0's Float64 is a Real and its Int32 an Integer, so an SSP 1.0
+connector of type Real matches an FMI 3.0 Float64 variable and an SSP 2.0 connector of
+type Float64 an FMI 2.0 Real.  Connections carry Reals and Float64s only.
 """
 
 import difflib
@@ -30,7 +35,19 @@ from ..numerals import INT32, parse_integer, parse_real
 from ..ssp import schema
 from .slave import extracted_fmu
 
-__all__ = ["Element", "Link", "LoadedSystem", "load_system", "derive_order", "parse_value", "SETTABLE"]
+__all__ = ["Element", "Link", "LoadedSystem", "load_system", "derive_order", "parse_value", "SETTABLE", "type_kind",
+           "FMI_VERSIONS"]
+
+FMI_VERSIONS = ("2.0", "3.0")
+# A type name of FMI 2.0, FMI 3.0 or SSP -> the kind it is compared by (others are their own kind).
+_KINDS = {"Float64": "Real", "Int32": "Integer", "Enumeration": "Integer"}
+# The Real types a connection carries: 64-bit floats, which the master moves as doubles.
+_REALS = ("Real", "Float64")
+
+
+def type_kind(type_name):
+    """``Real``, ``Integer``, ``Boolean`` or ``String``: what ``type_name`` (FMI 2.0 or 3.0, SSP 1.0 or 2.0) holds."""
+    return _KINDS.get(type_name, type_name)
 
 # Causalities a parameter binding or --set may give a value to.
 SETTABLE = ("parameter", "input")
@@ -106,7 +123,7 @@ class LoadedSystem:
         periods = {}
         for e in self.elements:
             v = e.variables.get("h")
-            if not e.variable_step and v is not None and v.causality == "parameter" and v.type == "Real":
+            if not e.variable_step and v is not None and v.causality == "parameter" and v.type in _REALS:
                 periods[e.name] = float(e.parameters.get("h", v.start))
         return periods
 
@@ -119,10 +136,10 @@ def _suggest(name, candidates):
 def parse_value(var, text, context):
     """Convert the text ``text`` to the type of FMU variable ``var``; UserError if it does not fit."""
     try:
-        if var.type == "Real":
+        if type_kind(var.type) == "Real":
             return parse_real(text)
-        if var.type in ("Integer", "Enumeration"):
-            return parse_integer(text)  # fmi2Integer is 32 bits: a larger value would wrap
+        if type_kind(var.type) == "Integer":
+            return parse_integer(text)  # fmi2Integer (fmi3Int32) is 32 bits: a larger value would wrap
         if var.type == "Boolean":
             lowered = text.lower()
             if lowered in ("true", "1"):
@@ -133,19 +150,19 @@ def parse_value(var, text, context):
         return text
     except ValueError:
         integer = f"an integer in {INT32[0]}..{INT32[1]}"
-        expected = {"Real": "a finite number", "Integer": integer, "Enumeration": integer,
-                    "Boolean": "true or false"}.get(var.type, "a value")
+        expected = {"Real": "a finite number", "Integer": integer,
+                    "Boolean": "true or false"}.get(type_kind(var.type), "a value")
         raise UserError(f"{context}: bad value '{text}' for {var.name}: expected {expected}") from None
 
 
 def _binding_value(element, entry, var, context):
     """A parameter-set entry converted to the FMU variable's type."""
     value = entry.value
-    if var.type == "Real" and entry.type in ("Real", "Integer"):
+    if type_kind(var.type) == "Real" and type_kind(entry.type) in ("Real", "Integer"):
         return float(value)
-    if var.type in ("Integer", "Enumeration") and entry.type == "Integer":
+    if type_kind(var.type) == "Integer" and type_kind(entry.type) == "Integer":
         return int(value)
-    if var.type == entry.type:
+    if type_kind(var.type) == type_kind(entry.type):
         return value
     raise UserError(f"{context}: {element}.{var.name} is {var.type} but the binding gives {entry.type} {value!r}")
 
@@ -165,7 +182,8 @@ def _model_description(path, cache, package):
             first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise UserError(f"{path.name}: not a valid FMU: {first}") from None
         if md.coSimulation is not None:
-            binary = f"binaries/{fmpy.platform}/{md.coSimulation.modelIdentifier}{fmpy.sharedLibraryExtension}"
+            platform = fmpy.platform_tuple if md.fmiVersion.startswith("3.") else fmpy.platform
+            binary = f"binaries/{platform}/{md.coSimulation.modelIdentifier}{fmpy.sharedLibraryExtension}"
             if not (folder / binary).is_file():
                 raise UserError(f"{label}: the FMU has no binary for this platform ({binary})")
         cache[key] = md, (build_record(folder) or {}).get("guid")
@@ -186,15 +204,16 @@ def load_system(package):
                             f"FMU was built with GUID {built_guid}: the modelDescription.xml is not the FMU's own")
         if md.coSimulation is None:
             raise UserError(f"{comp.name}: {comp.source} is not a co-simulation FMU")
-        if md.fmiVersion != "2.0":
-            raise UserError(f"{comp.name}: {comp.source} is FMI {md.fmiVersion}; this orchestrator runs FMI 2.0")
+        if md.fmiVersion not in FMI_VERSIONS:
+            raise UserError(f"{comp.name}: {comp.source} is FMI {md.fmiVersion}; this orchestrator runs FMI 2.0 "
+                            "and FMI 3.0")
         variables = {v.name: v for v in md.modelVariables}
         element = Element(
             name=comp.name,
             fmu_path=path,
             md=md,
-            outputs=[v.name for v in md.modelVariables if v.causality == "output" and v.type == "Real"],
-            inputs=[v.name for v in md.modelVariables if v.causality == "input" and v.type == "Real"],
+            outputs=[v.name for v in md.modelVariables if v.causality == "output" and v.type in _REALS],
+            inputs=[v.name for v in md.modelVariables if v.causality == "input" and v.type in _REALS],
         )
         for connector in comp.connectors:
             var = variables.get(connector.name)
@@ -203,7 +222,7 @@ def load_system(package):
             if connector.kind in ("input", "output") and var.causality != connector.kind:
                 raise UserError(f"{comp.name}: connector '{connector.name}' is declared {connector.kind} "
                                 f"but the FMU variable is {var.causality}")
-            if connector.type != var.type:
+            if type_kind(connector.type) != type_kind(var.type):
                 raise UserError(f"{comp.name}: connector '{connector.name}' is {connector.type} "
                                 f"but the FMU variable is {var.type}")
         for name, entry in comp.parameters().items():
@@ -255,9 +274,9 @@ def _check_wiring(structure, elements):
                 raise UserError(f"connection {c}: {element_name}.{connector_name} must be an {kind}, it is {found}")
             ends.append((element_name, connector_name, connector, var))
         (_, _, c_out, v_out), (_, _, c_in, v_in) = ends
-        if v_out.type != v_in.type:
+        if type_kind(v_out.type) != type_kind(v_in.type):
             raise UserError(f"connection {c}: joins {v_out.type} to {v_in.type}")
-        if v_out.type != "Real":
+        if v_out.type not in _REALS or v_in.type not in _REALS:
             raise UserError(f"connection {c}: only Real connections are supported, this one is {v_out.type}")
         unit_out = _end_unit(c, c.start_element, c_out, v_out)
         unit_in = _end_unit(c, c.end_element, c_in, v_in)

@@ -1,0 +1,54 @@
+"""The orchestrator over FMI 3.0 FMUs, and over a system mixing FMI 2.0 and FMI 3.0 FMUs.
+
+The FMI 2.0 run of the paper case (checked against the in-process loop of the core and the
+closed forms elsewhere) is the reference: the FMI 3.0 FMUs run the same core through another
+FMI library and another C API, so equal trajectories say that nothing is lost between them.
+"""
+
+import shutil
+
+import numpy as np
+import pytest
+
+from wmr_cosim.components.build import fmu_path
+from wmr_cosim.core.errors import SimulationError, UserError
+from wmr_cosim.orchestrator.simulate import simulate_ssp
+from wmr_cosim.ssp.paper_case import write_paper_case
+
+
+def same_signals(result, reference, tolerance):
+    assert result.columns == reference.columns
+    np.testing.assert_array_equal(result.times, reference.times)
+    for j, column in enumerate(reference.columns):
+        np.testing.assert_allclose(result.data[:, j], reference.data[:, j], rtol=0, atol=tolerance, err_msg=column)
+
+
+@pytest.fixture(scope="module")
+def fmi3_run(fmu3_dir):
+    return simulate_ssp(fmu3_dir / "paper_case.ssp")
+
+
+def test_gauss_seidel_over_fmi3_equals_the_fmi2_run(fmi3_run, runs):
+    same_signals(fmi3_run, runs["gauss-seidel", False], 1e-12)
+    assert set(fmi3_run.models.values()) == {"wmr_plant", "wmr_pifc", "wmr_planner", "wmr_disturbance"}
+
+
+def test_gauss_seidel_over_fmi3_equals_the_in_process_loop(fmi3_run, runs):
+    same_signals(fmi3_run, runs["gauss-seidel", True], 1e-9)
+
+
+def test_a_system_mixing_fmi2_and_fmi3(fmu_dir, fmu3_dir, runs, tmp_path):
+    """The plant and the planner FMI 2.0, the controllers and the disturbance FMI 3.0: the same run."""
+    for name, folder in (("plant", fmu_dir), ("planner", fmu_dir), ("pifc", fmu3_dir), ("disturbance", fmu3_dir)):
+        shutil.copy(fmu_path(folder, name), tmp_path)
+    result = simulate_ssp(write_paper_case(tmp_path).path)
+    same_signals(result, runs["gauss-seidel", False], 1e-12)
+
+
+def test_fmi3_refusals_reach_the_user(fmu3_dir):
+    """A step the FMI 3.0 planner refuses is a UserError before the run; a diverged loop names fmi3DoStep."""
+    ssp = fmu3_dir / "paper_case.ssp"
+    with pytest.raises(UserError, match="step size 0.15 s differs from planner.h"):
+        simulate_ssp(ssp, step_size=0.15)
+    with pytest.raises(SimulationError, match=r"planner: fmi3DoStep at t = [0-9.]+ s failed: .*tracking error"):
+        simulate_ssp(ssp, overrides=["planner.eps_x=0.05", "planner.eps_y=0.05"], stop_time=600.0)
