@@ -37,7 +37,7 @@ def build(args):
         folder = out if fmi == 2 else ensure_output_dir(out / FMI3_FOLDER)
         results += build_all(folder, force=args.force, fmi=fmi)
         results += write_reference_results(folder, force=args.force)
-        results.append(write_paper_case(folder, force=args.force))
+        results.append(write_paper_case(folder, force=args.force, fmi=fmi))
     for result in results:
         print(f"{'wrote' if result.built else 'up to date'} {result.path}")
     return 0

@@ -15,7 +15,11 @@ __all__ = [
     "SystemStructure",
     "MASTER_ANNOTATION",
     "OSP_ANNOTATION",
+    "SSP2_TYPES",
 ]
+
+# Type names of SSP 2.0 (FMI 3.0's) -> the model's, which are SSP 1.0's (and FMI 2.0's).
+SSP2_TYPES = {"Float64": "Real", "Int32": "Integer"}
 
 # Annotation type carrying the orchestrator's settings (SSP 1.0 has no element for them).
 MASTER_ANNOTATION = "org.wmr-cosim.master"
@@ -106,6 +110,9 @@ class SystemStructure:
     master: MasterSettings = field(default_factory=MasterSettings)
     units: dict = field(default_factory=dict)  # unit name -> {base unit: exponent}
     description: Optional[str] = None
+    # Of the SSD read ("1.0" or "2.0"; None for a structure made here): how the system was written,
+    # not part of it (two structures that differ only here are equal).
+    version: Optional[str] = field(default=None, compare=False)
 
     def component(self, name):
         return next((c for c in self.components if c.name == name), None)

@@ -58,7 +58,7 @@ def paper_case_structure():
     return system_structure(PAPER_CASE)
 
 
-def write_paper_case(out_dir, force=False):
-    """Write ``out_dir/paper_case.ssp`` holding the FMUs built in ``out_dir``, unless up to date
-    (:func:`wmr_cosim.ssp.systems.write_system`)."""
-    return write_system(PAPER_CASE, out_dir, force)
+def write_paper_case(out_dir, force=False, fmi=2):
+    """Write ``out_dir/paper_case.ssp`` holding the FMI ``fmi`` FMUs built in ``out_dir``, unless up to date
+    (:func:`wmr_cosim.ssp.systems.write_system`: SSP 1.0 over FMI 2.0, SSP 2.0 over FMI 3.0)."""
+    return write_system(PAPER_CASE, out_dir, force, fmi)

@@ -1,7 +1,11 @@
-"""Parsing SSP documents safely and checking them against the official SSP 1.0 XML schemas.
+"""Parsing SSP documents safely and checking them against the official SSP 1.0 and SSP 2.0 XML schemas.
 
-The schemas are the normative XSD files of the Modelica Association Project SSP as
-fmpy ships them (``fmpy/ssp/schema``); each is compiled once per process.  Every
+The schemas are the normative XSD files of the Modelica Association Project SSP: for SSP 1.0
+as fmpy ships them (``fmpy/ssp/schema``), for SSP 2.0 the copy kept in ``ssp/schema2``
+(its README says where it comes from); each is compiled once per thread.  SSP 2.0 keeps
+SSP 1.0's namespaces: a document is checked against the schemas of the version its root
+says (``version="2.0"``: SSP 2.0; anything else: SSP 1.0, whose schema refuses any
+version but 1.0).  Every
 problem is reported as a :class:`~wmr_cosim.core.errors.UserError` of one line that
 names the document, the line and what is wrong, e.g.
 ``paper.ssp: SystemStructure.ssd line 12: Element '{...}Foo': This element is not expected.``
@@ -37,10 +41,13 @@ LOCK = threading.RLock()
 
 SSD_SCHEMA = "SystemStructureDescription.xsd"
 SSV_SCHEMA = "SystemStructureParameterValues.xsd"
+SSP2 = "2.0"  # the version attribute of an SSP 2.0 document
 
 
-def schema_dir():
-    """The folder holding the SSP 1.0 XSD files shipped with fmpy."""
+def schema_dir(version="1.0"):
+    """The folder holding the XSD files of SSP ``version``: 1.0's shipped with fmpy, 2.0's kept here."""
+    if version == SSP2:
+        return os.path.join(os.path.dirname(os.path.abspath(__file__)), "schema2")
     import fmpy.ssp
 
     return os.path.join(os.path.dirname(fmpy.ssp.__file__), "schema")
@@ -49,21 +56,29 @@ def schema_dir():
 _COMPILED = threading.local()
 
 
-def schema(name):
-    """The compiled :class:`lxml.etree.XMLSchema` of ``name`` (:data:`SSD_SCHEMA` or :data:`SSV_SCHEMA`).
+def schema(name, version="1.0"):
+    """The compiled :class:`lxml.etree.XMLSchema` of ``name`` (:data:`SSD_SCHEMA` or :data:`SSV_SCHEMA`) of SSP ``version``.
 
     Compiled on first use in each thread and kept for the life of the thread: lxml gives every
     thread its own libxml2 name dictionary, and a schema compiled in one thread that validates
     documents of another corrupts the heap (the process aborts at exit).
     """
     compiled = _COMPILED.__dict__.setdefault("schemas", {})
-    if name not in compiled:
-        compiled[name] = etree.XMLSchema(etree.parse(os.path.join(schema_dir(), name)))
-    return compiled[name]
+    key = (name, SSP2 if version == SSP2 else "1.0")
+    if key not in compiled:
+        compiled[key] = etree.XMLSchema(etree.parse(os.path.join(schema_dir(key[1]), name)))
+    return compiled[key]
+
+
+def version_of(document):
+    """The ``version`` attribute of ``document``'s root (an element or element tree), or None."""
+    root = document.getroot() if hasattr(document, "getroot") else document
+    return root.get("version")
 
 
 def errors(document, name):
-    """The schema violations of ``document`` (an element or element tree) against schema ``name``.
+    """The schema violations of ``document`` (an element or element tree) against schema ``name`` of the
+    SSP version the document declares (:func:`version_of`).
 
     Returns
     -------
@@ -71,7 +86,7 @@ def errors(document, name):
         ``(line, message)`` of each violation, in document order; empty when valid.
     """
     with LOCK:
-        validator = schema(name)
+        validator = schema(name, version_of(document))
         if validator.validate(document):
             return []
         return [(entry.line, " ".join(entry.message.split())) for entry in validator.error_log]

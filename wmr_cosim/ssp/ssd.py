@@ -41,6 +41,7 @@ from .model import (
     Connection,
     Connector,
     MasterSettings,
+    SSP2_TYPES,
     ParameterValue,
     SystemStructure,
 )
@@ -206,7 +207,8 @@ class _Reader:
         self.units = self._units(root.find("ssd:Units", NAMESPACES))
         system = root.find("ssd:System", NAMESPACES)
         structure = SystemStructure(name=root.get("name"), system_name=system.get("name"),
-                                    description=system.get("description"), units=self.units)
+                                    description=system.get("description"), units=self.units,
+                                    version=root.get("version"))
         if system.find("ssd:ParameterBindings", NAMESPACES) is not None:
             raise self.fail(system, f"system '{structure.system_name}' has parameter bindings, which are not "
                             "supported: bind the parameters on its components")
@@ -262,7 +264,7 @@ class _Reader:
         typed = [t for t in _children(element) if t.tag.startswith(f"{{{NAMESPACES['ssc']}}}")]
         if not typed:
             return Connector(name, element.get("kind"), type=None)
-        type_ = _local(typed[0])
+        type_ = SSP2_TYPES.get(_local(typed[0]), _local(typed[0]))  # SSP 2.0's Float64 is a Real (ssp2)
         if type_ not in _VALUE_TYPES:
             raise self.fail(typed[0], f"connector '{name}' of component '{component}' is of type {type_}, "
                             "which is not supported")
@@ -297,7 +299,7 @@ class _Reader:
         for parameter in element.iterfind("ssv:Parameters/ssv:Parameter", NAMESPACES):
             name = parameter.get("name")
             value = _children(parameter)[0]
-            type_ = _local(value)
+            type_ = SSP2_TYPES.get(_local(value), _local(value))
             if type_ not in _VALUE_TYPES:
                 raise _error(where, value, f"parameter '{name}' is of type {type_}, which is not supported")
             if any(e.name == name for e in entries):
@@ -688,7 +690,7 @@ def _member(name):
     return path.as_posix()
 
 
-def write_ssp(structure, path, resources=None):
+def write_ssp(structure, path, resources=None, version=SSP_VERSION):
     """Write ``structure`` as the ``.ssp`` archive ``path``, atomically.
 
     Parameters
@@ -710,7 +712,12 @@ def write_ssp(structure, path, resources=None):
     ValueError
         If the structure is inconsistent (see :func:`ssd_bytes`), a component's FMU is not
         among the resources, or two members would have the same name.
+
+    ``version`` "2.0" writes SSP 2.0 documents (:mod:`.ssp2`).
     """
+    from .ssp2 import writers
+
+    ssd_bytes, ssv_bytes = writers(version)
     path = Path(path)
     members = {SSD_NAME: ssd_bytes(structure)}
     for component in structure.components:

@@ -8,6 +8,9 @@ FMU variable, one ``.ssv`` per element at ``resources/<element>.ssv``.  Every ``
 holds a parameter set of the same name, :data:`PARAMETER_SET`: engines that treat set
 names as alternative configurations (ecos applies only the set named at ``init``,
 libcosim also has named sets) then find every binding under that one name.
+
+Over FMI 2.0 FMUs a system is written as SSP 1.0, over FMI 3.0 FMUs as SSP 2.0 (``fmi=3``):
+the same structure, with SSP 2.0's version and type names (:mod:`.ssp2`).
 """
 
 import hashlib
@@ -20,9 +23,11 @@ from ..components.interface import UNITS
 from ..components.registry import COMPONENTS
 from ..core.errors import UserError
 from .model import Component, Connection, Connector, MasterSettings, ParameterValue, SystemStructure
-from .ssd import SSD_NAME, ssd_bytes, ssv_bytes, write_ssp
+from .ssd import SSD_NAME, SSP_VERSION, write_ssp
+from .ssp2 import VERSION as SSP2_VERSION
+from .ssp2 import writers
 
-__all__ = ["PARAMETER_SET", "SystemDeclaration", "system_structure", "write_system"]
+__all__ = ["PARAMETER_SET", "SystemDeclaration", "system_structure", "write_system", "ssp_version"]
 
 # The name of every element's parameter set: one configuration per archive.
 PARAMETER_SET = "paper_case"
@@ -101,8 +106,14 @@ def system_structure(system):
     )
 
 
-def _fingerprint(structure, fmus):
+def ssp_version(fmi):
+    """The SSP version of a system over FMI ``fmi`` FMUs: 1.0 over FMI 2.0, 2.0 over FMI 3.0."""
+    return SSP2_VERSION if fmi == 3 else SSP_VERSION
+
+
+def _fingerprint(structure, fmus, version=SSP_VERSION):
     """SHA-256 over the SSD, the SSVs and the FMUs' bytes (member names included)."""
+    ssd_bytes, ssv_bytes = writers(version)
     digest = hashlib.sha256(_LAYOUT.encode() + b"\0")
     parts = [(SSD_NAME, ssd_bytes(structure))]
     parts += [(source, ssv_bytes(name, entries, structure.units))
@@ -113,8 +124,10 @@ def _fingerprint(structure, fmus):
     return digest.hexdigest()
 
 
-def write_system(system, out_dir, force=False):
+def write_system(system, out_dir, force=False, fmi=2):
     """Write ``out_dir/<system.ssp_name>`` holding the FMUs built in ``out_dir``, unless up to date.
+
+    ``fmi`` is the FMI version of those FMUs: 2, an SSP 1.0 archive; 3, an SSP 2.0 one.
 
     Parameters
     ----------
@@ -143,9 +156,10 @@ def write_system(system, out_dir, force=False):
         fmus[_source(fmu_type)] = fmu
     structure = system_structure(system)
     target = out_dir / system.ssp_name
-    fingerprint = _fingerprint(structure, fmus)
+    version = ssp_version(fmi)
+    fingerprint = _fingerprint(structure, fmus, version)
     if not force and target.is_file() and fingerprint_in(target) == fingerprint:
         return BuildResult(target, built=False)
     stamp = (json.dumps({"fingerprint": fingerprint}) + "\n").encode()
-    write_ssp(structure, target, {**fmus, FINGERPRINT_MEMBER: stamp})
+    write_ssp(structure, target, {**fmus, FINGERPRINT_MEMBER: stamp}, version)
     return BuildResult(target, built=True)
