@@ -29,17 +29,21 @@ HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
 CLEAN_ENV = {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8"}
 
 
-@pytest.fixture(scope="module")
-def c_host(tmp_path_factory):
+def compile_host(source, out):
+    """Compile the C host ``source`` into ``out`` with the system compiler; skip the test without one."""
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
     if cc is None:
         pytest.skip("no C compiler on this machine (set CC or install gcc): the C host cannot be built")
-    out = tmp_path_factory.mktemp("c_host") / "fmi2_host"
     subprocess.run([cc, "-O1", "-std=c11", "-Wall", "-Werror", f"-I{loader.fmi_headers()}", "-o", str(out),
-                    str(HOST_SOURCE), "-ldl"], check=True, capture_output=True, text=True)
+                    str(source), "-ldl"], check=True, capture_output=True, text=True)
     linked = subprocess.run(["ldd", str(out)], capture_output=True, text=True).stdout
     assert "libpython" not in linked  # the host itself brings no interpreter
     return out
+
+
+@pytest.fixture(scope="module")
+def c_host(tmp_path_factory):
+    return compile_host(HOST_SOURCE, tmp_path_factory.mktemp("c_host") / "fmi2_host")
 
 
 class Unpacked:
@@ -58,8 +62,9 @@ def unpack(fmu_dir, tmp_path):
     return _unpack
 
 
-def run_host(c_host, fmu, step, steps, outputs, real=None, integer=None, ramps=None, env=CLEAN_ENV):
+def run_host(c_host, fmu, step, steps, outputs, real=None, integer=None, ramps=None, env=CLEAN_ENV, extra=()):
     args = [str(c_host), str(fmu.dir), fmu.md.coSimulation.modelIdentifier, fmu.md.guid, repr(step), str(steps)]
+    args += list(extra)
     for name, value in (real or {}).items():
         args += ["-r", f"{fmu.vr[name]}={value!r}"]
     for name, value in (integer or {}).items():

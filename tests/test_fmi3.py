@@ -193,3 +193,73 @@ def test_build_record_and_guid(fmu3_dir):
         with zipfile.ZipFile(fmu_path(fmu3_dir, name)) as z:
             token = ET.fromstring(z.read("modelDescription.xml")).get("instantiationToken")
             assert json.loads(z.read("resources/wmr_cosim_build.json"))["guid"] == token
+
+
+def test_refused_calls_are_errors_and_the_instance_completes_its_run(fmu3_dir, fmu_dir):
+    """Through the FMU's loader every mistake is fmi3Error with its reason, never fmi3Fatal."""
+    pifc, plant = fmu_path(fmu3_dir, "pifc"), fmu_path(fmu3_dir, "plant")
+    messages = []
+
+    def log(env, status, category, message):
+        messages.append((status, message.decode()))
+
+    md = read_model_description(str(pifc))
+    s = FMU3Slave(guid=md.guid, unzipDirectory=extracted_fmu(pifc), modelIdentifier="wmr_pifc", instanceName="c")
+    s.instantiate(loggingOn=False, logMessage=log)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+
+    def refused(call, *args, said):
+        with pytest.raises(FMICallException) as e:
+            call(*args)
+        assert e.value.status == 3 and said in messages[-1][1], messages[-1:]
+
+    s.enterInitializationMode(startTime=0.0)
+    s.setFloat64([vr["beta"]], [0.5])  # beta > 1 is required: refused when the block is made
+    refused(s.exitInitializationMode, said="beta")
+    s.setFloat64([vr["beta"]], [4.0])  # still in initialization mode: the parameter can be set again
+    s.exitInitializationMode()
+    refused(s.setFloat64, [vr["u"]], [1.0], said="fmi3SetFloat64: u is an output: it cannot be set")
+    refused(s.setFloat64, [vr["mode"]], [1.0], said="variable mode (valueReference 13) is Int32")
+    refused(s.setFloat64, [vr["beta"]], [3.0], said="parameter beta is fixed")
+    refused(s.setFloat64, [vr["time"]], [3.0], said="time is the independent variable")
+    refused(s.setFloat64, [999], [3.0], said="no variable has valueReference 999")
+    refused(s.setBoolean, [0], [True], said="no Boolean variable")
+    refused(s.enterInitializationMode, said="not allowed in step mode")
+    other = initialized(plant, "p")
+    foreign = other.getFMUState()
+    refused(s.setFMUState, foreign, said="it is a state of wmr_plant, not of wmr_pifc")
+    s.setFloat64([vr["r"]], [1.0])
+    for k in range(10):
+        s.doStep(0.1 * k, 0.1)
+    assert s.getFloat64([vr["u"]])[0] != 0.0 and all(status < 4 for status, _ in messages)
+    other.freeFMUState(foreign)
+    for x in (s, other):
+        x.terminate()
+        x.freeInstance()
+
+
+def test_validate_checks_fmi3_fmus_and_ssp2_archives(fmu3_dir, capsys):
+    from wmr_cosim.cli import main
+
+    assert main(["validate", str(fmu3_dir)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 5 and all(": OK (" in line for line in lines)
+    assert sum("FMI 3.0 co-simulation FMU" in line for line in lines) == 4
+    assert any("paper_case.ssp: OK (SSP 2.0, 5 components of 4 FMUs, 11 connections)" in line for line in lines)
+
+
+def test_validate_finds_a_foreign_model_description_in_an_fmi3_fmu(fmu3_dir, tmp_path, capsys):
+    from wmr_cosim.cli import main
+
+    source = fmu_path(fmu3_dir, "plant")
+    target = tmp_path / source.name
+    with zipfile.ZipFile(source) as z, zipfile.ZipFile(target, "w") as out:
+        for info in z.infolist():
+            data = z.read(info)
+            if info.filename == "modelDescription.xml":
+                root = ET.fromstring(data)
+                data = data.replace(root.get("instantiationToken").encode(), b"00000000-1111-2222-3333-444444444444")
+            out.writestr(info, data)
+    assert main(["validate", str(target)]) == 1
+    out = capsys.readouterr().out
+    assert "its binary refuses fmi3InstantiateCoSimulation" in out

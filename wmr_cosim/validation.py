@@ -8,7 +8,8 @@ An FMU:
 
 * fmpy's validation (:func:`fmpy.validate_fmu`: the FMI schema, variable names, the model
   structure, start values, causality and variability, units defined);
-* an FMI 2.0 co-simulation FMU with a binary for linux64 (``binaries/linux64/<id>.so``);
+* an FMI 2.0 or FMI 3.0 co-simulation FMU with a binary for Linux x86-64
+  (``binaries/linux64/<id>.so``, FMI 3.0: ``binaries/x86_64-linux/<id>.so``);
 * every unit defined in ``UnitDefinitions`` whose name is an SI unit this project uses has
   the base-unit exponents of that name (``m/s`` is m s^-1);
 * for this project's FMUs (those holding ``resources/wmr_cosim_build.json``): the interpreter
@@ -17,10 +18,11 @@ An FMU:
 An SSP archive:
 
 * ``SystemStructure.ssd``, every ``.ssv`` and every inline parameter set valid against the
-  SSP 1.0 schemas;
+  schemas of the SSP version each declares (SSP 1.0 or SSP 2.0);
 * every ``source`` (FMUs, parameter files) present in the archive;
 * every FMU in it checked as above;
-* every connector of a component matching a variable of its FMU (causality, type, unit);
+* every connector of a component matching a variable of its FMU (causality, type, unit; types
+  compare by kind, :func:`~wmr_cosim.ssp.model.type_kind`: SSP 2.0's Float64 is FMI 2.0's Real);
 * every connection resolved: both elements and connectors exist, it goes from an output to an
   input, the types are equal, and the units are equal where both ends declare one; every input
   fed at most once;
@@ -43,12 +45,14 @@ from .components.record import FINGERPRINT_MEMBER
 from .components.interface import UNITS
 from .core.errors import UserError
 from .ssp import schema
+from .ssp.model import type_kind
 from .ssp.ssd import NAMESPACES, SSD_NAME, _relative_path
 
 __all__ = ["Report", "artefacts", "validate", "validate_fmu", "validate_ssp", "loader_problems",
            "LINUX64", "LOADER_CONFIG", "LOADER_KEYS"]
 
 LINUX64 = "binaries/linux64"
+BINARIES = {"2.0": LINUX64, "3.0": "binaries/x86_64-linux"}  # FMI version -> the folder of the Linux x86-64 binary
 LOADER_CONFIG = MANIFEST_MEMBER  # written by the builder beside the loader
 LOADER_KEYS = ("libpython", "python")
 KINDS = {".fmu": "FMU", ".ssp": "SSP"}
@@ -57,7 +61,7 @@ _BASE_UNIT_FIELDS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 # Types a binding value may have for each FMU variable type (SSP 1.0: an Integer value fits a Real).
 _BINDABLE = {"Real": ("Real", "Integer"), "Integer": ("Integer",), "Enumeration": ("Integer", "Enumeration"),
              "Boolean": ("Boolean",), "String": ("String",)}
-_VALUE_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration")
+_VALUE_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Float64", "Int32")
 
 
 @dataclass
@@ -110,7 +114,7 @@ def _zip_members(data, what):
         raise ValueError(f"not a zip archive, so not an {what} ({e})") from None
 
 
-def loader_problems(names, model_identifier, read):
+def loader_problems(names, model_identifier, read, binaries=LINUX64):
     """Problems of the interpreter loader in an FMU of this project.
 
     The FMU's ``binaries/linux64/<id>.so`` is the loader, which finds a shared libpython and
@@ -124,8 +128,10 @@ def loader_problems(names, model_identifier, read):
     model_identifier : str
     read : callable
         ``read(member)`` gives the bytes of a member.
+    binaries : str
+        The folder of the binaries (:data:`BINARIES` of the FMU's FMI version).
     """
-    library = f"{LINUX64}/{real_library_name(model_identifier)}"
+    library = f"{binaries}/{real_library_name(model_identifier)}"
     if library not in names and LOADER_CONFIG not in names:
         return [f"no interpreter loader (neither {library} nor {LOADER_CONFIG}): the FMU runs only in a host "
                 "process that has already loaded libpython"]
@@ -173,17 +179,18 @@ def _fmu_problems(fmu):
             md = read_model_description(fresh(), validate=False)
         except Exception as e:  # an XML that fmpy cannot read at all: its problem is reported above
             return problems or [f"modelDescription.xml: {e}"], None
-        if md.fmiVersion != "2.0":
-            return problems + [f"FMI {md.fmiVersion}: wmr-cosim checks and runs FMI 2.0 FMUs"], md
+        if md.fmiVersion not in BINARIES:
+            return problems + [f"FMI {md.fmiVersion}: wmr-cosim checks and runs FMI 2.0 and FMI 3.0 FMUs"], md
         if md.coSimulation is None:
-            return problems + ["no co-simulation interface: wmr-cosim runs FMI 2.0 co-simulation FMUs"], md
+            return problems + ["no co-simulation interface: wmr-cosim runs co-simulation FMUs"], md
         identifier = md.coSimulation.modelIdentifier
-        binary = f"{LINUX64}/{identifier}.so"
+        folder = BINARIES[md.fmiVersion]
+        binary = f"{folder}/{identifier}.so"
         if binary not in names:
-            problems.append(f"no binary for linux64 ({binary})")
+            problems.append(f"no binary for {folder.split('/')[1]} ({binary})")
         problems += _unit_problems(md)
         if FINGERPRINT_MEMBER in names:  # this project's FMU
-            problems += loader_problems(names, identifier, archive.read)
+            problems += loader_problems(names, identifier, archive.read, folder)
             problems += _guid_problems(md, archive.read)
     return problems, md
 
@@ -196,8 +203,9 @@ def _guid_problems(md, read):
         return [f"{FINGERPRINT_MEMBER}: not JSON"]
     built = record.get("guid") if isinstance(record, dict) else None
     if built is not None and built != md.guid:
+        instantiate = "fmi2Instantiate" if md.fmiVersion == "2.0" else "fmi3InstantiateCoSimulation"
         return [f"modelDescription.xml declares GUID {md.guid}, but the FMU was built with GUID {built}: "
-                "its binary refuses fmi2Instantiate"]
+                f"its binary refuses {instantiate}"]
     return []
 
 
@@ -256,6 +264,7 @@ class _SspCheck:
         self.problems = []
         self.fmus = {}  # member -> model description (None if unreadable)
         self.counts = (0, 0)  # components, connections
+        self.version = None  # of the SSD
 
     def problem(self, where, element, text):
         line = f" line {element.sourceline}" if element is not None and element.sourceline else ""
@@ -296,6 +305,7 @@ class _SspCheck:
         root = self.parse(SSD_NAME)
         if root is None:
             return
+        self.version = root.get("version")
         self.schema(root, schema.SSD_SCHEMA, SSD_NAME)
         checked_elsewhere = (_q("ssd:Component"), _q("ssd:ParameterBinding"))
         for element in root.iter():
@@ -338,7 +348,7 @@ class _SspCheck:
         typed = next((c for c in connector if isinstance(c.tag, str) and c.tag.startswith(f"{{{NAMESPACES['ssc']}}}")),
                      None)
         if typed is not None:
-            if _local(typed) != var.type:
+            if type_kind(_local(typed)) != type_kind(var.type):
                 self.problem(SSD_NAME, connector, f"{who}: connector '{name}' is {_local(typed)} but the FMU variable "
                              f"is {var.type}")
             unit = typed.get("unit")
@@ -374,7 +384,8 @@ class _SspCheck:
                 self.problem(where, parameter, f"{text} matches no variable of its FMU")
             elif var.causality not in ("parameter", "input"):
                 self.problem(where, parameter, f"{text} sets {_a(var.causality)}, which a binding cannot set")
-            elif value is not None and _local(value) not in _BINDABLE.get(var.type, (var.type,)):
+            elif value is not None and type_kind(_local(value)) not in _BINDABLE.get(type_kind(var.type),
+                                                                                   (var.type,)):
                 self.problem(where, parameter, f"{text} is given as {_local(value)} but the FMU variable is {var.type}")
             elif value is not None and value.get("unit") and var.unit and value.get("unit") != var.unit:
                 self.problem(where, parameter, f"{text} has unit {value.get('unit')} but the FMU variable has unit "
@@ -398,7 +409,7 @@ class _SspCheck:
             if None in resolved:
                 continue
             (start_var, start_unit), (end_var, end_unit) = resolved
-            if start_var.type != end_var.type:
+            if type_kind(start_var.type) != type_kind(end_var.type):
                 self.problem(SSD_NAME, connection, f"{text}: joins {start_var.type} to {end_var.type}")
             elif start_unit and end_unit and start_unit != end_unit:
                 self.problem(SSD_NAME, connection, f"{text}: joins unit {start_unit} to unit {end_unit}")
@@ -450,4 +461,5 @@ def validate_ssp(path):
     if check.problems:
         return Report(path, check.problems)
     components, connections = check.counts
-    return Report(path, [], f"SSP 1.0, {components} components of {len(check.fmus)} FMUs, {connections} connections")
+    return Report(path, [], f"SSP {check.version}, {components} components of {len(check.fmus)} FMUs, "
+                            f"{connections} connections")

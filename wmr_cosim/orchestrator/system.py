@@ -33,6 +33,7 @@ from ..components.record import build_record
 from ..core.errors import UserError
 from ..numerals import INT32, parse_integer, parse_real
 from ..ssp import schema
+from ..ssp.model import SSP2_TYPES
 from .slave import extracted_fmu
 
 __all__ = ["Element", "Link", "LoadedSystem", "load_system", "derive_order", "parse_value", "SETTABLE", "type_kind",
@@ -40,7 +41,7 @@ __all__ = ["Element", "Link", "LoadedSystem", "load_system", "derive_order", "pa
 
 FMI_VERSIONS = ("2.0", "3.0")
 # A type name of FMI 2.0, FMI 3.0 or SSP -> the kind it is compared by (others are their own kind).
-_KINDS = {"Float64": "Real", "Int32": "Integer", "Enumeration": "Integer"}
+_KINDS = {**SSP2_TYPES, "Enumeration": "Integer"}
 # The Real types a connection carries: 64-bit floats, which the master moves as doubles.
 _REALS = ("Real", "Float64")
 

@@ -16,10 +16,17 @@ __all__ = [
     "MASTER_ANNOTATION",
     "OSP_ANNOTATION",
     "SSP2_TYPES",
+    "type_kind",
 ]
 
 # Type names of SSP 2.0 (FMI 3.0's) -> the model's, which are SSP 1.0's (and FMI 2.0's).
 SSP2_TYPES = {"Float64": "Real", "Int32": "Integer"}
+
+
+def type_kind(name):
+    """What the type ``name`` of FMI 2.0 or 3.0, SSP 1.0 or 2.0 holds, in SSP 1.0's (FMI 2.0's) words:
+    ``Float64`` is a ``Real``, ``Int32`` an ``Integer``; the other names are their own."""
+    return SSP2_TYPES.get(name, name)
 
 # Annotation type carrying the orchestrator's settings (SSP 1.0 has no element for them).
 MASTER_ANNOTATION = "org.wmr-cosim.master"

@@ -1,4 +1,11 @@
-"""The FMUs' own binary: ``fmi2_loader.c``, compiled per FMU at build time.
+"""The FMUs' own binary: ``fmi2_loader.c`` (FMI 2.0) or ``fmi3_loader.c`` (FMI 3.0), compiled per FMU at build time.
+
+Both include ``table.h`` (the generated table), ``python_host.h`` (bringing the interpreter,
+opening pythonfmu's library) and ``instances.h`` (an instance's phase, refusals, the check of
+value references).  What follows
+says it for FMI 2.0; the FMI 3.0 loader does the same with FMI 3.0's calls, at
+``binaries/x86_64-linux/<model>.so``, and also hands the start time to the slave (pythonfmu3
+drops it; see its header).
 
 pythonfmu's library calls the Python C API without being linked against libpython, so
 on its own an FMU loads only into a process that already runs Python.  The loader is
@@ -29,10 +36,12 @@ from pathlib import Path
 __all__ = ["SOURCE", "REFUSAL_VR", "LoaderPlan", "loader_plan", "real_library_name", "compile_loader",
            "fmi_headers", "MANIFEST_MEMBER"]
 
-from ..fmu_slave import LOADER_MANIFEST, REFUSAL_VR
+from ..fmu_slave import LOADER_MANIFEST, REFUSAL_VR, START_TIME_VR
 
 SOURCE = Path(__file__).resolve().parent / "fmi2_loader.c"
 SOURCES = {2: SOURCE, 3: SOURCE.with_name("fmi3_loader.c")}
+# Included by both: the interpreter and pythonfmu's library; the instance and its bookkeeping
+COMMON = tuple(SOURCE.with_name(name) for name in ("table.h", "python_host.h", "instances.h"))
 # binaries/<folder> of the Linux x86-64 binary: FMI 2.0's platform name, FMI 3.0's
 PLATFORM_FOLDERS = {2: "linux64", 3: "x86_64-linux"}
 MANIFEST_MEMBER = f"resources/{LOADER_MANIFEST}"
@@ -53,7 +62,9 @@ class LoaderPlan:
         return SOURCES[self.fmi]
 
     def fingerprint(self):
-        source = self.source.read_bytes().hex() if self.source.exists() else "none"
+        if not self.source.exists():
+            return f"loader {self.compiler} {self.libpython} {self.soname} none\n"
+        source = b"".join(p.read_bytes() for p in (self.source, *COMMON)).hex()
         return f"loader {self.compiler} {self.libpython} {self.soname} {source}\n"
 
 
@@ -91,7 +102,7 @@ def _c_string(text):
 
 def _table(model_identifier, variables, plan, guid):
     """The generated header: names, the GUID and the variables by value reference."""
-    codes = {"input": "i", "output": "o", "parameter": "p", "calculatedParameter": "c"}
+    codes = {"input": "i", "output": "o", "parameter": "p", "calculatedParameter": "c", "independent": "t"}
     types = {"Real": "R", "Integer": "I"}
     by_vr = sorted(variables, key=lambda v: v[0])
     if [v[0] for v in by_vr] != list(range(len(by_vr))):
@@ -105,6 +116,7 @@ def _table(model_identifier, variables, plan, guid):
         f"#define WMR_LIBPYTHON {_c_string(plan.libpython)}\n"
         f"#define WMR_LIBPYTHON_SONAME {_c_string(plan.soname)}\n"
         f"#define WMR_REFUSAL_VR {REFUSAL_VR}u\n"
+        f"#define WMR_START_TIME_VR {START_TIME_VR}u\n"
         f"static const wmr_variable WMR_VARIABLES[] = {{\n{rows}\n}};\n"
     )
 
@@ -130,6 +142,7 @@ def compile_loader(model_identifier, variables, out_path, plan, work_dir, guid):
     table.write_text(_table(model_identifier, variables, plan, guid))
     command = [
         plan.compiler, "-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-format-truncation",
+        "-Wno-unused-parameter",
         "-fvisibility=hidden", "-Wl,-z,nodelete", f"-I{fmi_headers()}", f"-I{work_dir}",
         '-DWMR_TABLE="wmr_table.h"', "-o", str(out_path), str(plan.source), "-ldl", "-lpthread", "-lm",
     ]

@@ -43,14 +43,7 @@
 
 #include "fmi2Functions.h"
 
-/* The generated table: WMR_MODEL_NAME, WMR_GUID, WMR_REAL_LIBRARY, WMR_LIBPYTHON, WMR_LIBPYTHON_SONAME,
- * WMR_REFUSAL_VR, and WMR_VARIABLES[] = {name, type, causality} indexed by value reference. */
-typedef struct { const char *name; char type; char causality; } wmr_variable;
-enum { TYPE_REAL = 'R', TYPE_INTEGER = 'I' };
-enum { C_INPUT = 'i', C_OUTPUT = 'o', C_PARAMETER = 'p', C_CALCULATED = 'c', C_LOCAL = 'l' };
-#include WMR_TABLE
-
-#define N_VARIABLES (sizeof WMR_VARIABLES / sizeof WMR_VARIABLES[0])
+#include "table.h"
 
 /* ---- the real library ------------------------------------------------------------------ */
 
@@ -70,153 +63,19 @@ enum { C_INPUT = 'i', C_OUTPUT = 'o', C_PARAMETER = 'p', C_CALCULATED = 'c', C_L
     X(fmi2DoStepTYPE, fmi2DoStep) X(fmi2GetRealStatusTYPE, fmi2GetRealStatus) \
     X(fmi2GetBooleanStatusTYPE, fmi2GetBooleanStatus)
 
-static struct {
-#define FIELD(type, name) type *name;
-    REAL_FUNCTIONS(FIELD)
-#undef FIELD
-} real;
-
-static pthread_once_t load_once = PTHREAD_ONCE_INIT;
-static char load_error[8192];  /* empty when the real library and an interpreter are ready */
-
-static int interpreter_in_process(void) { return dlsym(RTLD_DEFAULT, "Py_IsInitialized") != NULL; }
-
-static void append_tried(char *tried, size_t size, const char *what, const char *why) {
-    size_t used = strlen(tried);
-    snprintf(tried + used, size - used, "%s%s (%s)", used ? "; " : "", what, why);
-}
-
-/* Load a libpython for the whole process; 1 on success. */
-static int try_libpython(const char *name, char *tried, size_t size) {
-    if (!name || !*name) return 0;
-    if (dlopen(name, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE)) return 1;
-    const char *why = dlerror();
-    append_tried(tried, size, name, why ? why : "not loadable");
-    return 0;
-}
-
-static int is_file(const char *path) {
-    FILE *f = fopen(path, "r");
-    if (f) fclose(f);
-    return f != NULL;
-}
-
-/* The installation a libpython belongs to: the nearest folder above it with lib/pythonX.Y/os.py
- * (<prefix>/lib/libpython3.11.so.1.0 and Debian's /usr/lib/<triplet>/ alike). An embedded
- * interpreter left to itself looks for "python3" on PATH instead, which may be another Python. */
-static int python_home(const char *library, char *home, size_t size) {
-    char version[32], dir[4096], probe[4200];
-    const char *base = strrchr(library, '/');
-    base = base ? base + 1 : library;
-    if (sscanf(base, "lib%31[python0-9.]", version) != 1) return 0;
-    size_t n = strlen(version);
-    while (n && version[n - 1] == '.') version[--n] = 0;  /* "python3.11.so" -> "python3.11" */
-    char *so = strstr(version, ".so");
-    if (so) *so = 0;
-    snprintf(dir, sizeof dir, "%s", library);
-    for (int up = 0; up < 4; up++) {
-        char *slash = strrchr(dir, '/');
-        if (!slash) return 0;
-        *slash = 0;
-        snprintf(probe, sizeof probe, "%s/lib/%s/os.py", dir, version);
-        if (is_file(probe)) {
-            snprintf(home, size, "%s", dir);
-            return 1;
-        }
-    }
-    return 0;
-}
-
-/* Start the interpreter that was loaded: its own home, no signal handlers, no site, GIL released. */
-static int start_interpreter(void) {
-    int (*is_initialized)(void) = (int (*)(void))dlsym(RTLD_DEFAULT, "Py_IsInitialized");
-    void (*initialize_ex)(int) = (void (*)(int))dlsym(RTLD_DEFAULT, "Py_InitializeEx");
-    void *(*save_thread)(void) = (void *(*)(void))dlsym(RTLD_DEFAULT, "PyEval_SaveThread");
-    void *(*decode_locale)(const char *, size_t *) =
-        (void *(*)(const char *, size_t *))dlsym(RTLD_DEFAULT, "Py_DecodeLocale");
-    void (*set_home)(const void *) = (void (*)(const void *))dlsym(RTLD_DEFAULT, "Py_SetPythonHome");
-    int *no_site = (int *)dlsym(RTLD_DEFAULT, "Py_NoSiteFlag");
-    if (!is_initialized || !initialize_ex || !save_thread) return 0;
-    if (!is_initialized()) {
-        Dl_info lib;
-        char home[4096];
-        if (!getenv("PYTHONHOME") && set_home && decode_locale && dladdr((void *)initialize_ex, &lib) &&
-            lib.dli_fname) {
-            char real_path[4096];
-            if (realpath(lib.dli_fname, real_path) && python_home(real_path, home, sizeof home)) {
-                void *wide = decode_locale(home, NULL);  /* kept for the life of the process */
-                if (wide) set_home(wide);
-            }
-        }
-        if (no_site && !getenv("WMR_COSIM_PYTHON_SITE")) *no_site = 1;
-        initialize_ex(0);
-        save_thread();  /* pythonfmu takes the GIL with PyGILState_Ensure in every call */
-    }
-    return 1;
-}
-
-static void load(void) {
-    if (!interpreter_in_process()) {
-        char tried[1536] = "";
-        static const char *newer[] = {"libpython3.12.so.1.0", "libpython3.13.so.1.0",
-                                      "libpython3.14.so.1.0", NULL};
-        const char *named = getenv("WMR_COSIM_LIBPYTHON");
-        int found = try_libpython(named, tried, sizeof tried);
-        if (!found) found = try_libpython(WMR_LIBPYTHON, tried, sizeof tried);
-        if (!found) found = try_libpython(WMR_LIBPYTHON_SONAME, tried, sizeof tried);
-        for (const char **n = newer; !found && *n; n++)
-            if (strcmp(*n, WMR_LIBPYTHON_SONAME) > 0) found = try_libpython(*n, tried, sizeof tried);
-        if (!found) {
-            snprintf(load_error, sizeof load_error,
-                     "no Python interpreter for this FMU (its model is Python code): tried %s; "
-                     "install a Python 3 with its shared library (Debian: libpython3.11) or set "
-                     "WMR_COSIM_LIBPYTHON to the path of a libpython3.x.so",
-                     tried);
-            return;
-        }
-        if (!start_interpreter()) {
-            snprintf(load_error, sizeof load_error, "the loaded libpython has no Py_InitializeEx");
-            return;
-        }
-    }
-    Dl_info self;
-    if (!dladdr((void *)&load, &self) || !self.dli_fname) {
-        snprintf(load_error, sizeof load_error, "cannot find the folder of the FMU's library");
-        return;
-    }
-    char path[4096];
-    const char *slash = strrchr(self.dli_fname, '/');
-    int dir = slash ? (int)(slash - self.dli_fname) : 1;
-    snprintf(path, sizeof path, "%.*s/%s", dir, slash ? self.dli_fname : ".", WMR_REAL_LIBRARY);
-    void *handle = dlopen(path, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
-    if (!handle) {
-        snprintf(load_error, sizeof load_error, "cannot load %s: %s", path, dlerror());
-        return;
-    }
-#define RESOLVE(type, name)                                                                  \
-    real.name = (type *)dlsym(handle, #name);                                                \
-    if (!real.name) {                                                                        \
-        snprintf(load_error, sizeof load_error, "%s lacks %s", path, #name);                 \
-        return;                                                                              \
-    }
-    REAL_FUNCTIONS(RESOLVE)
-#undef RESOLVE
-}
+#include "python_host.h"  /* real, with the REAL_FUNCTIONS; load(): the interpreter and the real library */
 
 /* ---- instances ------------------------------------------------------------------------- */
 
-enum phase { INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED, LOST };
-static const char *PHASE_NAMES[] = {"instantiated", "initialization mode", "step mode",
-                                    "terminated", "lost after a fatal error"};
-
-typedef struct {
-    fmi2Component inner;
-    fmi2CallbackFunctions host;   /* the host's callbacks */
-    fmi2CallbackFunctions ours;   /* what pythonfmu gets: our logger, the host's memory */
+#define WMR_STATUS fmi2Status
+#define WMR_VALUE_REFERENCE fmi2ValueReference
+#define WMR_REAL_NAME "Real"
+#define WMR_INTEGER_NAME "Integer"
+#define WMR_HOST_FIELDS                                                                     \
+    fmi2CallbackFunctions host;   /* the host's callbacks */                                \
+    fmi2CallbackFunctions ours;   /* what pythonfmu gets: our logger, the host's memory */  \
     char *name;
-    int logging;                  /* the host's debug logging */
-    enum phase phase;
-} instance;
+#include "instances.h"
 
 /* The host's logger gets the finished text as its format, each '%' doubled: right for a host
  * that formats the message and for one that prints it as it is (most hosts written over an FFI). */
@@ -241,8 +100,6 @@ static void say(const instance *w, fmi2Status status, const char *category, cons
     tell_host(w, status, category, text);
 }
 
-#define REFUSE(w, ...) (say((w), fmi2Error, "logStatusError", __VA_ARGS__), fmi2Error)
-
 /* pythonfmu's messages are text, not formats: pass them on as such. */
 static void relay(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
                   fmi2String category, fmi2String message, ...) {
@@ -252,66 +109,13 @@ static void relay(fmi2ComponentEnvironment env, fmi2String name, fmi2Status stat
     tell_host(w, status, category && *category ? category : "logAll", message ? message : "");
 }
 
-/* A status from pythonfmu: remember a fatal one (the instance is gone). */
-static fmi2Status passed(instance *w, fmi2Status status) {
-    if (status == fmi2Fatal) w->phase = LOST;
-    return status;
-}
-
-/* A call forwarded to pythonfmu that, when it succeeds, moves the instance to ``next``. */
-static fmi2Status moved(instance *w, fmi2Status status, enum phase next) {
-    status = passed(w, status);
-    if (status <= fmi2Warning) w->phase = next;
-    return status;
-}
-
-/* What the slave says of the last call: bit 0 refused (it has logged why), bit 1 initialized. */
-enum { REFUSED = 1, INITIALIZED = 2 };
+/* What the slave says of the last call (instances.h: REFUSED, INITIALIZED). */
 static int slave_status(instance *w) {
     const fmi2ValueReference vr = WMR_REFUSAL_VR;
     fmi2Integer code = 0;
     fmi2Status status = real.fmi2GetInteger(w->inner, &vr, 1, &code);
     if (status == fmi2Fatal) w->phase = LOST;
     return status != fmi2OK ? REFUSED : code;
-}
-
-static fmi2Status usable(instance *w, const char *call) {
-    if (!w) return fmi2Error;
-    if (w->phase == LOST) {
-        say(w, fmi2Fatal, "logStatusFatal", "%s: the instance was lost after a fatal error", call);
-        return fmi2Fatal;
-    }
-    return fmi2OK;
-}
-
-static fmi2Status in_phase(instance *w, const char *call, int allowed) {
-    fmi2Status s = usable(w, call);
-    if (s != fmi2OK) return s;
-    if (!(allowed & (1 << w->phase)))
-        return REFUSE(w, "%s is not allowed in %s", call, PHASE_NAMES[w->phase]);
-    return fmi2OK;
-}
-#define IN(p) (1 << (p))
-
-static fmi2Status check_references(instance *w, const char *call, const fmi2ValueReference vr[],
-                                   size_t nvr, char type, int setting) {
-    for (size_t i = 0; i < nvr; i++) {
-        if (vr[i] >= N_VARIABLES) return REFUSE(w, "%s: no variable has valueReference %u", call, vr[i]);
-        const wmr_variable *v = &WMR_VARIABLES[vr[i]];
-        if (v->type != type)
-            return REFUSE(w, "%s: variable %s (valueReference %u) is %s", call, v->name, vr[i],
-                          v->type == TYPE_REAL ? "Real" : "Integer");
-        if (!setting) continue;
-        if (v->causality != C_INPUT && v->causality != C_PARAMETER)
-            return REFUSE(w, "%s: %s is %s: it cannot be set", call, v->name,
-                          v->causality == C_OUTPUT       ? "an output"
-                          : v->causality == C_CALCULATED ? "a calculated parameter"
-                                                         : "a local variable");
-        if (v->causality == C_PARAMETER && w->phase != INSTANTIATED && w->phase != INITIALIZATION)
-            return REFUSE(w, "%s: parameter %s is fixed: it cannot change after initialization", call,
-                          v->name);
-    }
-    return fmi2OK;
 }
 
 /* ---- FMI 2.0 ------------------------------------------------------------------------- */
@@ -429,10 +233,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
     return moved(w, real.fmi2Reset(w->inner), INSTANTIATED);
 }
 
-#define ANY_PHASE (IN(INSTANTIATED) | IN(INITIALIZATION) | IN(STEPPING) | IN(TERMINATED))
-
 /* Get and set Real and Integer: checked here, then pythonfmu's (the hot path: a few compares). */
-#define SETTABLE (IN(INSTANTIATED) | IN(INITIALIZATION) | IN(STEPPING))
 #define CHECKED_ACCESS(call, vtype, constness, type, setting, phases)                          \
     fmi2Status call(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,                \
                     constness vtype value[]) {                                                 \
