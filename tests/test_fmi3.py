@@ -22,6 +22,7 @@ from wmr_cosim.components.interface import UNITS
 from wmr_cosim.components.reference import read_ref_opt
 from wmr_cosim.components.registry import COMPONENTS
 from wmr_cosim.orchestrator.slave import extracted_fmu
+from wmr_cosim.ssp.ssd import read_structure
 
 NAMES = list(COMPONENTS)
 TYPES = {"Real": "Float64", "Integer": "Int32"}
@@ -263,3 +264,22 @@ def test_validate_finds_a_foreign_model_description_in_an_fmi3_fmu(fmu3_dir, tmp
     assert main(["validate", str(target)]) == 1
     out = capsys.readouterr().out
     assert "its binary refuses fmi3InstantiateCoSimulation" in out
+
+
+def test_build_both_keeps_each_generation_in_its_folder(fmu_dir, fmu3_dir, tmp_path, capsys):
+    """``build --fmi both``: FMI 2.0 and SSP 1.0 in DIR, FMI 3.0 and SSP 2.0 in DIR/fmi3 (here up to date)."""
+    import shutil
+
+    from wmr_cosim.cli import main
+
+    out = tmp_path / "out"
+    shutil.copytree(fmu_dir, out)
+    shutil.copytree(fmu3_dir, out / "fmi3")
+    capsys.readouterr()
+    assert main(["build", "--out", str(out), "--fmi", "both"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines and all(line.startswith("up to date ") for line in lines)
+    for folder, version, ssp in ((out, "2.0", "1.0"), (out / "fmi3", "3.0", "2.0")):
+        assert f"up to date {folder / 'paper_case.ssp'}" in lines
+        assert read_model_description(str(fmu_path(folder, "plant"))).fmiVersion == version
+        assert read_structure(folder / "paper_case.ssp").version == ssp
