@@ -177,6 +177,7 @@ def test_fmu_state_is_exact(fmu3_dir, name):
     state = s.deserializeFMUState(data)
     s.setFMUState(state)
     s.freeFMUState(state)
+    assert s.getFloat64([s.vr["time"]]) == [0.1 * 4 + 0.1]  # the time of the state, not of the last step
     again = []
     for k in range(5, 10):
         s.doStep(0.1 * k, 0.1)

@@ -98,6 +98,14 @@ class Fmi3Slave(ComponentBehaviour, _PythonFmu3Slave):
             return _STEP_DONE
         return _STEP_REFUSED
 
+    # The FMU state holds the time too: after fmi3SetFMUState ``time`` is that of the state.
+    def core_state(self):
+        return self.time, super().core_state()
+
+    def restore_core_state(self, state):
+        self.time, core = state
+        super().restore_core_state(core)
+
     def to_xml(self, model_options=None):
         """pythonfmu3's model description, completed (see the module docstring)."""
         root = super().to_xml(model_options or {})
