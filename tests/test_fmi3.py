@@ -22,7 +22,7 @@ from wmr_cosim.components.interface import UNITS
 from wmr_cosim.components.reference import read_ref_opt
 from wmr_cosim.components.registry import COMPONENTS
 from wmr_cosim.orchestrator.slave import extracted_fmu
-from wmr_cosim.ssp.ssd import read_structure
+from wmr_cosim.ssp.read import read_structure
 
 NAMES = list(COMPONENTS)
 TYPES = {"Real": "Float64", "Integer": "Int32"}
@@ -245,9 +245,10 @@ def test_validate_checks_fmi3_fmus_and_ssp2_archives(fmu3_dir, capsys):
 
     assert main(["validate", str(fmu3_dir)]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert len(lines) == 5 and all(": OK (" in line for line in lines)
-    assert sum("FMI 3.0 co-simulation FMU" in line for line in lines) == 4
+    assert len(lines) == len(NAMES) + 2 and all(": OK (" in line for line in lines)
+    assert sum("FMI 3.0 co-simulation FMU" in line for line in lines) == len(NAMES)
     assert any("paper_case.ssp: OK (SSP 2.0, 5 components of 4 FMUs, 11 connections)" in line for line in lines)
+    assert any("intelligent_space.ssp: OK (SSP 2.0, " in line for line in lines)
 
 
 def test_validate_finds_a_foreign_model_description_in_an_fmi3_fmu(fmu3_dir, tmp_path, capsys):

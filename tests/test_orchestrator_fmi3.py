@@ -52,3 +52,12 @@ def test_fmi3_refusals_reach_the_user(fmu3_dir):
         simulate_ssp(ssp, step_size=0.15)
     with pytest.raises(SimulationError, match=r"planner: fmi3DoStep at t = [0-9.]+ s failed: .*tracking error"):
         simulate_ssp(ssp, overrides=["planner.eps_x=0.05", "planner.eps_y=0.05"], stop_time=600.0)
+
+
+def test_the_intelligent_space_over_fmi3_is_the_scenario_computed_in_one_process(fmu3_dir, online_run):
+    """intelligent_space.ssp as SSP 2.0 over the FMI 3.0 FMUs (positioning and people included)."""
+    from test_intelligent_space_ssp import TOLERANCE, _largest_difference
+
+    result = simulate_ssp(fmu3_dir / "intelligent_space.ssp")
+    assert list(result.times) == online_run.times
+    assert _largest_difference(result, online_run) <= TOLERANCE

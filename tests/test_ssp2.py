@@ -10,7 +10,7 @@ from lxml import etree
 
 from wmr_cosim.core.errors import UserError
 from wmr_cosim.ssp.schema import SSD_SCHEMA, SSV_SCHEMA, schema_dir
-from wmr_cosim.ssp.ssd import read_structure
+from wmr_cosim.ssp.read import read_structure
 
 SSC = "{http://ssp-standard.org/SSP1/SystemStructureCommon}"
 SSV = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"

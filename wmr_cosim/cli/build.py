@@ -29,6 +29,7 @@ def add_commands(subparsers):
 def build(args):
     from ..components.build import FMI3_FOLDER, build_all
     from ..components.reference import write_reference_results
+    from ..ssp.intelligent_space import write_intelligent_space
     from ..ssp.paper_case import write_paper_case
 
     out = ensure_output_dir(args.out)
@@ -38,6 +39,7 @@ def build(args):
         results += build_all(folder, force=args.force, fmi=fmi)
         results += write_reference_results(folder, force=args.force)
         results.append(write_paper_case(folder, force=args.force, fmi=fmi))
+        results.append(write_intelligent_space(folder, force=args.force, fmi=fmi))
     for result in results:
         print(f"{'wrote' if result.built else 'up to date'} {result.path}")
     return 0

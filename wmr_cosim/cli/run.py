@@ -9,6 +9,7 @@ from ..archive import parse_limits
 from ..core.errors import SimulationError
 from ..fileio import ensure_output_dir
 from ..numerals import finite_number
+from ..orchestrator.algorithms import ALGORITHMS, DEFAULT_ALGORITHM
 
 __all__ = ["add_commands"]
 
@@ -29,8 +30,9 @@ def add_commands(subparsers):
     p.add_argument("--stop-time", type=finite_number, metavar="T", help="stop time in s (default: the SSP's DefaultExperiment)")
     p.add_argument("--step", type=finite_number, metavar="H", help="communication step in s (default: the SSP's master "
                    "annotation, else the sampling period h of the sampled elements)")
-    p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"),
-                   help="master algorithm (default: the SSP's, else gauss-seidel)")
+    p.add_argument("--algorithm", choices=tuple(ALGORITHMS),
+                   help="master algorithm: " + "; ".join(f"{name}, {a.description}" for name, a in ALGORITHMS.items())
+                   + f" (default: the SSP's, else {DEFAULT_ALGORITHM})")
     p.add_argument("--order", metavar="E1,E2,...", help="Gauss-Seidel stepping order, every element once "
                    "(default: derived from the connections: planner, controllers, then plant)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="ELEMENT.PARAMETER=VALUE",
@@ -45,7 +47,23 @@ def add_commands(subparsers):
                    help="run the system from the core math of its components, without FMUs (same parameters, order "
                    "and columns)")
     p.add_argument("--no-plots", action="store_true", help="do not write the figures")
+    p.add_argument("--animate", action="store_true",
+                   help="also write animation.gif, the run as an animation (the robot, its trail and the people)")
     p.add_argument("--quiet", action="store_true", help="print only errors")
+
+
+def _listing(inputs):
+    """``element.input, ...``; an element's run of more than four as its first and last and how many."""
+    by_element = {}
+    for element, name in inputs:
+        by_element.setdefault(element, []).append(name)
+    parts = []
+    for element, names in by_element.items():
+        if len(names) > 4:
+            parts.append(f"{element}.{names[0]} ... {element}.{names[-1]} ({len(names)} inputs)")
+        else:
+            parts += [f"{element}.{name}" for name in names]
+    return ", ".join(parts)
 
 
 def _paper_case(out, quiet):
@@ -99,8 +117,9 @@ def _run(args, stop):
     from ..orchestrator.simulate import simulate_ssp
 
     limits = parse_limits(args.unpack_limits) if args.unpack_limits is not None else None
-    figures = () if args.no_plots else __import__("wmr_cosim.orchestrator.plots", fromlist=["FIGURES"]).FIGURES.values()
-    out = ensure_output_dir(args.out, (RESULTS, SUMMARY, FAILURE, PARTIAL, *figures))
+    figures = () if args.no_plots else __import__("wmr_cosim.figures.run", fromlist=["FIGURES"]).FIGURES.values()
+    animation = (__import__("wmr_cosim.figures.run", fromlist=["ANIMATION"]).ANIMATION,) if args.animate else ()
+    out = ensure_output_dir(args.out, (RESULTS, SUMMARY, FAILURE, PARTIAL, *figures, *animation))
     quiet = args.quiet
     ssp = Path(args.ssp) if args.ssp else _paper_case(out, quiet)
     order = [s.strip() for s in args.order.split(",")] if args.order else None
@@ -110,12 +129,11 @@ def _run(args, stop):
         for w in system.warnings:
             print(f"warning: {w}", file=sys.stderr)
         if system.unconnected and not quiet:
-            print("unconnected inputs (keep their start values): "
-                  + ", ".join(".".join(u) for u in system.unconnected), file=sys.stderr)
+            print(f"unconnected inputs (keep their start values): {_listing(system.unconnected)}", file=sys.stderr)
         steps = round((settings.stop_time - settings.start_time) / settings.step_size)
         how = "in process (core math, no FMUs)" if args.in_process else settings.algorithm
         say(f"{ssp}: {len(system.elements)} elements, {steps} steps of {settings.step_size:g} s, {how}"
-            + (f", order {' '.join(settings.order)}" if settings.algorithm == "gauss-seidel" else ""))
+            + (f", order {' '.join(settings.order)}" if ALGORITHMS[settings.algorithm].ordered else ""))
 
     progress = _Progress(enabled=not quiet and sys.stderr.isatty())
     try:
@@ -131,11 +149,14 @@ def _run(args, stop):
         raise
     progress.close()
     figures = []
-    if not args.no_plots:
-        from ..orchestrator.plots import write_figures
+    if not args.no_plots or args.animate:
+        from ..figures.run import ANIMATION, write_animation, write_figures
 
         def more():
-            figures.extend(write_figures(result, out))
+            if not args.no_plots:
+                figures.extend(write_figures(result, out))
+            if args.animate:
+                figures.append(write_animation(result, out / ANIMATION))
     # results.csv, the figures and summary.json replace the earlier ones together: a signal before the
     # last is written leaves all of them as they were, one during the renames takes effect after them.
     # While they are written a signal is only noted and acted on between two files (raised inside
@@ -146,12 +167,16 @@ def _run(args, stop):
 
     with deferring(stop):
         summary = write_results(result, out, ssp, in_process=args.in_process,
-                                more=None if args.no_plots else more, checkpoint=checkpoint)
+                                more=more if not args.no_plots or args.animate else None,
+                                checkpoint=checkpoint)
     checkpoint()  # a signal during the renames
     written = [out / RESULTS, out / SUMMARY, *figures]
     say("wrote " + ", ".join(str(p) for p in written))
     if summary["final_distance_to_goal"] is not None:
         say(f"final distance to goal {summary['final_distance_to_goal']:.4f} m, tracking error max "
             f"{summary['max_tracking_error']:.4f} m, rms {summary['rms_tracking_error']:.4f} m")
+    if summary["min_clearance"] is not None:
+        c = summary["min_clearance"]
+        say(f"closest approach {c['distance']:.3f} m, to {c['what']} at t = {c['time']:.1f} s")
     say(f"{summary['steps']} steps in {summary['wall_time_s']:.2f} s ({summary['us_per_step']:.1f} us per macro step)")
     return 0

@@ -23,9 +23,10 @@ from ..components.interface import UNITS
 from ..components.registry import COMPONENTS
 from ..core.errors import UserError
 from .model import Component, Connection, Connector, MasterSettings, ParameterValue, SystemStructure
-from .ssd import SSD_NAME, SSP_VERSION, write_ssp
+from .common import SSP_VERSION
 from .ssp2 import VERSION as SSP2_VERSION
 from .ssp2 import writers
+from .write import SSD_NAME, write_ssp
 
 __all__ = ["PARAMETER_SET", "SystemDeclaration", "system_structure", "write_system", "ssp_version"]
 
