@@ -59,7 +59,7 @@ def fmu_dir(cli_build):
 @pytest.fixture(scope="session")
 def fmu3_dir(tmp_path_factory):
     """``wmr-cosim build --fmi 3 --out DIR`` run in-process once per session: DIR/fmi3, with the
-    four FMI 3.0 FMUs, their reference results and paper_case.ssp (SSP 2.0)."""
+    FMI 3.0 FMUs, their reference results, paper_case.ssp and intelligent_space.ssp (SSP 2.0)."""
     from wmr_cosim.cli import main
 
     folder = tmp_path_factory.mktemp("build3") / "fmus"

@@ -61,3 +61,57 @@ def test_the_intelligent_space_over_fmi3_is_the_scenario_computed_in_one_process
     result = simulate_ssp(fmu3_dir / "intelligent_space.ssp")
     assert list(result.times) == online_run.times
     assert _largest_difference(result, online_run) <= TOLERANCE
+
+
+def loops_seen(monkeypatch, ssp, **kwargs):
+    """The run of ``ssp`` and the stepping loops the master used for it (a spy on Execution.advance)."""
+    from wmr_cosim.orchestrator.master import Execution
+
+    monkeypatch.delenv("WMR_COSIM_LOOP", raising=False)
+    seen, original = [], Execution.advance
+
+    def spy(self, k0, k1):
+        seen.append(self.loop_kind)
+        return original(self, k0, k1)
+
+    monkeypatch.setattr(Execution, "advance", spy)
+    return simulate_ssp(ssp, **kwargs), set(seen)
+
+
+def test_the_fmi3_fmus_step_in_the_compiled_loop(fmu3_dir, runs, monkeypatch):
+    """Their loader exports fmi3SetFloat64/DoStep/GetFloat64 in FMI 2.0's shape, which the compiled loop calls."""
+    from wmr_cosim.orchestrator import compiled
+
+    if compiled.loop_choice() != "compiled":
+        pytest.skip("no compiled loop here")
+    result, seen = loops_seen(monkeypatch, fmu3_dir / "paper_case.ssp", stop_time=100.0)
+    assert seen == {"compiled"}
+    reference = runs["gauss-seidel", False]
+    np.testing.assert_array_equal(result.data, reference.data[: len(result.times)])
+
+
+def test_an_fmi3_fmu_without_this_projects_loader_steps_in_pythons_loop(fmu_dir, fmu3_dir, runs, tmp_path,
+                                                                        monkeypatch):
+    """The FMI 3.0 PI-FC with pythonfmu3's own library as its binary (no loader, so none of its calls in
+    FMI 2.0's shape): the master calls fmi3SetFloat64/DoStep/GetFloat64 through closures, in its Python
+    loop, and the run is the same."""
+    import zipfile
+
+    from wmr_cosim.components.fmu_slave import LOADER_MANIFEST
+
+    for name, folder in (("plant", fmu3_dir), ("planner", fmu_dir), ("disturbance", fmu3_dir)):
+        shutil.copy(fmu_path(folder, name), tmp_path)
+    source, target = fmu_path(fmu3_dir, "pifc"), fmu_path(tmp_path, "pifc")
+    binaries = "binaries/x86_64-linux"
+    with zipfile.ZipFile(source) as z, zipfile.ZipFile(target, "w") as out:
+        assert f"{binaries}/wmr_pifc_pythonfmu.so" in z.namelist()
+        for info in z.infolist():
+            if info.filename in (f"{binaries}/wmr_pifc.so", f"resources/{LOADER_MANIFEST}"):
+                continue
+            data = z.read(info)
+            if info.filename == f"{binaries}/wmr_pifc_pythonfmu.so":
+                info.filename = f"{binaries}/wmr_pifc.so"
+            out.writestr(info, data)
+    result, seen = loops_seen(monkeypatch, write_paper_case(tmp_path).path)
+    assert seen == {"python"}
+    same_signals(result, runs["gauss-seidel", False], 1e-12)

@@ -17,9 +17,10 @@ Here:
 * a refused step (``StepRefused``, or an error of the model) is ``fmi3Error`` with its
   log line, and the instance stays usable: pythonfmu3 passes the status of
   :class:`~pythonfmu3.Fmi3StepResult` through;
-* ``fmi3EnterInitializationMode``'s start time, which pythonfmu3 drops, reaches the slave
-  through the reserved Float64 :data:`~.fmu_slave.START_TIME_VR` that the FMU's loader
-  sets (without the loader the start time is 0).
+* ``fmi3EnterInitializationMode``'s start time and stop time, which pythonfmu3 drops, reach
+  the slave through the reserved Float64s :data:`~.fmu_slave.START_TIME_VR` and
+  :data:`~.fmu_slave.STOP_TIME_VR` that the FMU's loader sets (without the loader the start
+  time is 0 and there is no stop time).
 
 pythonfmu3 finds the slave class in its entry module by a base named ``Fmi3Slave``
 (``findClassName`` in PySlaveInstance.cpp): hence this class's name.  It imports that module
@@ -31,7 +32,7 @@ from pythonfmu3 import Fmi3Slave as _PythonFmu3Slave
 from pythonfmu3 import Fmi3StepResult
 from pythonfmu3.enums import Fmi3Causality, Fmi3Status, Fmi3Variability
 
-from .fmu_slave import START_TIME_VR, ComponentBehaviour, SlaveBehaviour
+from .fmu_slave import START_TIME_VR, STOP_TIME_VR, ComponentBehaviour, SlaveBehaviour
 from .interface import UNITS, Variable
 
 __all__ = ["Fmi3Slave", "slave_class", "START_TIME_VR"]
@@ -85,6 +86,9 @@ class Fmi3Slave(ComponentBehaviour, _PythonFmu3Slave):
     def set_float64(self, vrs, values):
         if vrs == [START_TIME_VR]:  # from the loader, before fmi3EnterInitializationMode
             self.start_time = float(values[0])
+            return
+        if vrs == [STOP_TIME_VR]:  # the same, when the host gives a stop time (Block.expect)
+            self.stop_time = float(values[0])
             return
         self.set_reals(vrs, values)
 

@@ -36,14 +36,17 @@ import sys
 from ..core.errors import WmrError
 from .interface import StepRefused
 
-__all__ = ["SlaveBehaviour", "ComponentBehaviour", "FmuState", "REFUSAL_VR", "START_TIME_VR", "LOADER_MANIFEST"]
+__all__ = ["SlaveBehaviour", "ComponentBehaviour", "FmuState", "REFUSAL_VR", "START_TIME_VR", "STOP_TIME_VR",
+           "LOADER_MANIFEST"]
 
 # Read by the loader after a call the slave may refuse: bit 0 the call was refused (and
 # logged), bit 1 the instance is initialized.  Outside every FMU's value references.
 REFUSAL_VR = 2**31 - 1
-# Set by the FMI 3.0 loader before fmi3EnterInitializationMode: the start time, which
-# pythonfmu3 does not pass on to the slave.  Outside every FMU's value references.
+# Set by the FMI 3.0 loader before fmi3EnterInitializationMode: the start time and (when the
+# host gives one) the stop time, which pythonfmu3 does not pass on to the slave.  Outside every
+# FMU's value references.
 START_TIME_VR = 2**31 - 2
+STOP_TIME_VR = 2**31 - 3
 # Present in the resources of an FMU whose binary is the loader.
 LOADER_MANIFEST = "wmr_cosim_loader.json"
 

@@ -184,9 +184,10 @@ class Execution:
         self._loop_state = LoopState(self.values, self.start_time, self.step_size, ctypes.memmove, row,
                                      ctypes.addressof(self.values), self.data.ctypes.data, self._check, stopped)
         # The stepping loop: the compiled one where it can be had (orchestrator/compiled.py), else Python's.
-        # The compiled loop calls FMI 2.0's functions; a system with an FMI 3.0 FMU steps in Python's.
-        fmi2_only = all(slave.fmi == 2 for slave in self.slaves.values())
-        self.loop_kind = loop_choice() if fmi2_only else "python"
+        # The compiled loop calls C functions in FMI 2.0's shape: a system with an FMI 3.0 FMU whose
+        # calls are Python closures (not one of this project's) steps in Python's.
+        c_calls = all(slave.c_calls for slave in self.slaves.values())
+        self.loop_kind = loop_choice() if c_calls else "python"
         self._compiled = None
         if self.loop_kind == "compiled":
             self._compiled = CompiledLoop(self._plans.elements, self.values, len(self.columns), self.data,

@@ -5,10 +5,13 @@ the master the raw FMI functions of its shared library: the stepping loop calls 
 with value-reference and value arrays prepared once, so a macro step allocates nothing.
 The master calls them in FMI 2.0's shape, ``set_real(c, vr, n, values)``,
 ``do_step(c, t, h, flag)``, ``get_real(c, vr, n, values)``: for an FMI 2.0 FMU they are
-``fmi2SetReal``, ``fmi2DoStep`` and ``fmi2GetReal`` themselves; for an FMI 3.0 FMU,
-``fmi3SetFloat64``, ``fmi3DoStep`` and ``fmi3GetFloat64`` behind a closure that adds the
-arguments FMI 3.0 has more (the number of values; the step's output flags, in buffers
-made once).  So one master runs FMI 2.0, FMI 3.0, and systems mixing them.
+``fmi2SetReal``, ``fmi2DoStep`` and ``fmi2GetReal`` themselves; for an FMI 3.0 FMU of this
+project, the three functions its loader exports in that shape (``wmr_set_float64``,
+``wmr_do_step``, ``wmr_get_float64``: fmi3SetFloat64, fmi3DoStep, fmi3GetFloat64 with the
+arguments FMI 3.0 has more); for any other FMI 3.0 FMU, those FMI 3.0 functions behind a Python
+closure that adds the arguments (the number of values; the step's output flags, in buffers made
+once).  So one master runs FMI 2.0, FMI 3.0, and systems mixing them; :attr:`FmuSlave.c_calls`
+says whether the three are C functions, which the compiled stepping loop can call.
 
 After a call returns ``fmi2Fatal`` the instance is abandoned: FMI 2.0 allows no call
 but ``fmi2FreeInstance`` then, and pythonfmu 0.7 has already released the instance's
@@ -308,9 +311,22 @@ class FmuSlave:
         self.component = self.fmu.component
         dll = self.fmu.dll
         # The raw functions, with the argument types fmpy set on them, in FMI 2.0's shape (module docstring).
+        self.c_calls = True
         if self.fmi == 2:
             self.set_real, self.get_real, self.do_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
             return
+        try:  # this project's loader
+            shaped = dll.wmr_set_float64, dll.wmr_get_float64, dll.wmr_do_step
+        except AttributeError:
+            shaped = None
+        if shaped is not None:
+            values = (ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint), ctypes.c_size_t, ctypes.POINTER(ctypes.c_double))
+            for function, argtypes in zip(shaped, (values, values,
+                                                   (ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int))):
+                function.argtypes, function.restype = argtypes, ctypes.c_int
+            self.set_real, self.get_real, self.do_step = shaped
+            return
+        self.c_calls = False
         set_float64, get_float64, do_step = dll.fmi3SetFloat64, dll.fmi3GetFloat64, dll.fmi3DoStep
         # eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime (none is used here)
         self._step_flags = (fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64())

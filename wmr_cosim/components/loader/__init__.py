@@ -36,7 +36,7 @@ from pathlib import Path
 __all__ = ["SOURCE", "REFUSAL_VR", "LoaderPlan", "loader_plan", "real_library_name", "compile_loader",
            "fmi_headers", "MANIFEST_MEMBER"]
 
-from ..fmu_slave import LOADER_MANIFEST, REFUSAL_VR, START_TIME_VR
+from ..fmu_slave import LOADER_MANIFEST, REFUSAL_VR, START_TIME_VR, STOP_TIME_VR
 
 SOURCE = Path(__file__).resolve().parent / "fmi2_loader.c"
 SOURCES = {2: SOURCE, 3: SOURCE.with_name("fmi3_loader.c")}
@@ -117,6 +117,7 @@ def _table(model_identifier, variables, plan, guid):
         f"#define WMR_LIBPYTHON_SONAME {_c_string(plan.soname)}\n"
         f"#define WMR_REFUSAL_VR {REFUSAL_VR}u\n"
         f"#define WMR_START_TIME_VR {START_TIME_VR}u\n"
+        f"#define WMR_STOP_TIME_VR {STOP_TIME_VR}u\n"
         f"static const wmr_variable WMR_VARIABLES[] = {{\n{rows}\n}};\n"
     )
 

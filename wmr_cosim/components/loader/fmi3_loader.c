@@ -18,8 +18,8 @@
  *    parameters refused at fmi3ExitInitializationMode leave the instance in initialization mode
  *    (the slave answers the reserved Int32 WMR_REFUSAL_VR), and so does a state refused by
  *    fmi3SetFMUState;
- *  - hands the start time of fmi3EnterInitializationMode, which pythonfmu3 drops, to the slave
- *    through the reserved Float64 WMR_START_TIME_VR;
+ *  - hands the start time of fmi3EnterInitializationMode, and its stop time when defined, which
+ *    pythonfmu3 drops, to the slave through the reserved Float64s WMR_START_TIME_VR, WMR_STOP_TIME_VR;
  *  - sets fmi3DoStep's eventHandlingNeeded and earlyReturn (false: no events, no early return),
  *    which pythonfmu3 leaves as the host passed them;
  *  - frees the old state when fmi3GetFMUState is given one to overwrite, and sets the host's
@@ -202,8 +202,9 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean toleranceDefi
     if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime)))
         return REFUSE(w, "fmi3EnterInitializationMode: start time %g and stop time %g do not make an interval",
                       startTime, stopTimeDefined ? stopTime : INFINITY);
-    const fmi3ValueReference start_vr = WMR_START_TIME_VR;
+    const fmi3ValueReference start_vr = WMR_START_TIME_VR, stop_vr = WMR_STOP_TIME_VR;
     s = passed(w, real.fmi3SetFloat64(w->inner, &start_vr, 1, &startTime, 1));
+    if (s <= fmi3Warning && stopTimeDefined) s = passed(w, real.fmi3SetFloat64(w->inner, &stop_vr, 1, &stopTime, 1));
     if (s > fmi3Warning) return s;
     return moved(w, real.fmi3EnterInitializationMode(w->inner, toleranceDefined, tolerance, startTime,
                                                      stopTimeDefined, stopTime), INITIALIZATION);
@@ -455,3 +456,28 @@ NOT_PROVIDED(fmi3GetNumberOfEventIndicators, "a co-simulation FMU", size_t *nEve
 NOT_PROVIDED(fmi3GetNumberOfContinuousStates, "a co-simulation FMU", size_t *nContinuousStates)
 NOT_PROVIDED(fmi3ActivateModelPartition, "a co-simulation FMU", fmi3ValueReference clockReference,
              fmi3Float64 activationTime)
+
+/* ---- for wmr-cosim's own master, not part of FMI --------------------------------------- */
+
+/* fmi3SetFloat64, fmi3GetFloat64 and fmi3DoStep with the argument lists of fmi2SetReal, fmi2GetReal
+ * and fmi2DoStep (every variable a scalar; the step's output flags discarded, as a master that
+ * drives no events and takes no early return may): the master's compiled stepping loop
+ * (orchestrator/compiled_loop.c) calls an element through these three shapes.  A host that does
+ * not know them never sees them. */
+#define WMR_EXPORT __attribute__((visibility("default")))
+
+WMR_EXPORT fmi3Status wmr_set_float64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                                      const fmi3Float64 values[]) {
+    return fmi3SetFloat64(c, vr, nvr, values, nvr);
+}
+
+WMR_EXPORT fmi3Status wmr_get_float64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                                      fmi3Float64 values[]) {
+    return fmi3GetFloat64(c, vr, nvr, values, nvr);
+}
+
+WMR_EXPORT fmi3Status wmr_do_step(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, int noSetFMUStatePriorToCurrentPoint) {
+    fmi3Boolean event, terminate, early;
+    fmi3Float64 last;
+    return fmi3DoStep(c, t, h, noSetFMUStatePriorToCurrentPoint != 0, &event, &terminate, &early, &last);
+}

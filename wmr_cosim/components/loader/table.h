@@ -1,7 +1,7 @@
 /*
  * The generated table of one FMU, as both loaders read it: WMR_MODEL_NAME, WMR_GUID (FMI 3.0: the
  * instantiationToken), WMR_REAL_LIBRARY, WMR_LIBPYTHON, WMR_LIBPYTHON_SONAME, WMR_REFUSAL_VR,
- * WMR_START_TIME_VR, and WMR_VARIABLES[] = {name, type, causality} indexed by value reference
+ * WMR_START_TIME_VR, WMR_STOP_TIME_VR, and WMR_VARIABLES[] = {name, type, causality} indexed by value reference
  * (written by wmr_cosim.components.loader, named by -DWMR_TABLE).
  */
 #ifndef WMR_TABLE_H
