@@ -117,14 +117,16 @@ def test_reference_results_beside_it(fmu3_dir, name):
         assert np.abs(result[column] - reference[column]).max() / scale < 1e-10, column
 
 
-def test_fmpy_command_line(fmu3_dir, fmu_dir, tmp_path):
-    """``fmpy simulate`` with no option runs the FMI 3.0 plant as it runs the FMI 2.0 one."""
+@pytest.mark.parametrize("name", NAMES)
+def test_fmpy_command_line(fmu3_dir, fmu_dir, tmp_path, name):
+    """``fmpy simulate`` with no option runs each FMI 3.0 FMU as it runs the FMI 2.0 one (whose run
+    test_fmpy_cli checks against closed forms and the core)."""
     from fmpy.cli import main
 
     results = []
     for folder in (fmu3_dir, fmu_dir):
         out = tmp_path / f"{folder.name}.csv"
-        argv, sys.argv = sys.argv, ["fmpy", "simulate", str(fmu_path(folder, "plant")), "--output-file", str(out)]
+        argv, sys.argv = sys.argv, ["fmpy", "simulate", str(fmu_path(folder, name)), "--output-file", str(out)]
         try:
             main()
         finally:
