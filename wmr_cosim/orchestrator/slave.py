@@ -10,8 +10,8 @@ project, the three functions its loader exports in that shape (``wmr_set_float64
 ``wmr_do_step``, ``wmr_get_float64``: fmi3SetFloat64, fmi3DoStep, fmi3GetFloat64 with the
 arguments FMI 3.0 has more); for any other FMI 3.0 FMU, those FMI 3.0 functions behind a Python
 closure that adds the arguments (the number of values; the step's output flags, in buffers made
-once).  So one master runs FMI 2.0, FMI 3.0, and systems mixing them; :attr:`FmuSlave.c_calls`
-says whether the three are C functions, which the compiled stepping loop can call.
+once).  So one master runs FMI 2.0, FMI 3.0, and systems mixing them; the compiled stepping loop
+calls the C functions (orchestrator.compiled.compilable).
 
 After a call returns ``fmi2Fatal`` the instance is abandoned: FMI 2.0 allows no call
 but ``fmi2FreeInstance`` then, and pythonfmu 0.7 has already released the instance's
@@ -311,7 +311,6 @@ class FmuSlave:
         self.component = self.fmu.component
         dll = self.fmu.dll
         # The raw functions, with the argument types fmpy set on them, in FMI 2.0's shape (module docstring).
-        self.c_calls = True
         if self.fmi == 2:
             self.set_real, self.get_real, self.do_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
             return
@@ -326,7 +325,6 @@ class FmuSlave:
                 function.argtypes, function.restype = argtypes, ctypes.c_int
             self.set_real, self.get_real, self.do_step = shaped
             return
-        self.c_calls = False
         set_float64, get_float64, do_step = dll.fmi3SetFloat64, dll.fmi3GetFloat64, dll.fmi3DoStep
         # eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime (none is used here)
         self._step_flags = (fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64())
