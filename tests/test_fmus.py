@@ -279,20 +279,26 @@ def test_plant_fmu_takes_a_long_step_as_well_as_many_short_ones(fmu_dir, host):
     assert max(abs(a - b) for a, b in zip(get(long, *names), get(short, *names))) < 1e-9
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_the_fmus_pythonfmu_leaves_its_builder_unimported(fmu_dir, name, tmp_path):
-    """pythonfmu's package in the FMU imports its builder (argparse, logging, xml.dom) only when asked for."""
+def assert_builder_unimported(fmu, package, names, tmp_path):
+    """The FMU's copy of ``package`` (pythonfmu, pythonfmu3) imports its builder only when asked for:
+    importing ``names`` from it loads neither the builder nor argparse; asking for FmuBuilder gives it."""
     import subprocess
     import sys
 
-    with zipfile.ZipFile(fmu_path(fmu_dir, name)) as z:
-        z.extractall(tmp_path, [m for m in z.namelist() if m.startswith("resources/pythonfmu/")])
-    code = ("import sys; sys.path.insert(0, sys.argv[1]); import pythonfmu; "
-            "assert pythonfmu.__file__.startswith(sys.argv[1]), pythonfmu.__file__; "
-            "assert 'pythonfmu.builder' not in sys.modules, 'builder imported'; "
-            "assert 'argparse' not in sys.modules; from pythonfmu import Fmi2Slave, Real, FmuBuilder; "
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(tmp_path, [m for m in z.namelist() if m.startswith(f"resources/{package}/")])
+    code = (f"import sys; sys.path.insert(0, sys.argv[1]); import {package}; "
+            f"assert {package}.__file__.startswith(sys.argv[1]), {package}.__file__; "
+            f"assert '{package}.builder' not in sys.modules, 'builder imported'; "
+            f"assert 'argparse' not in sys.modules; from {package} import {names}, FmuBuilder; "
             "print(FmuBuilder.__module__)")
     done = subprocess.run([sys.executable, "-I", "-c", code, str(tmp_path / "resources")], capture_output=True,
                           text=True)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.split() == ["pythonfmu.builder"]
+    assert done.stdout.split() == [f"{package}.builder"]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_the_fmus_pythonfmu_leaves_its_builder_unimported(fmu_dir, name, tmp_path):
+    """pythonfmu's package in the FMU imports its builder (argparse, logging, xml.dom) only when asked for."""
+    assert_builder_unimported(fmu_path(fmu_dir, name), "pythonfmu", "Fmi2Slave, Real", tmp_path)

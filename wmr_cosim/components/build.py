@@ -205,7 +205,8 @@ def fingerprint_of(stage_dir, component, plan, fmi=2):
     library, name = _library(fmi)
     digest = hashlib.sha256()
     digest.update(f"{name} {library.__version__}\n{sorted(_options(component, fmi).items())}\n".encode())
-    digest.update(plan.fingerprint().encode() + (_PYTHONFMU_INIT_LAZY.encode() if fmi == 2 else b""))
+    lazy = _LAZY_INITS[_PYTHONFMU_INIT_MEMBER if fmi == 2 else _PYTHONFMU3_INIT_MEMBER][1]
+    digest.update(plan.fingerprint().encode() + lazy.encode())
     for path in sorted(p for p in stage_dir.rglob("*.py")):
         digest.update(path.relative_to(stage_dir).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     digest.update((_folder(component) / "README.md").read_bytes())  # shipped as documentation
@@ -302,8 +303,10 @@ def build_fmu(name, out_dir, force=False, fmi=2):
     return BuildResult(target, built=True, warning=warning)
 
 
-# pythonfmu's own package in the FMU's resources imports its builder (argparse, logging, xml.dom) in every
-# process that runs the FMU; the slave needs none of it.  Its __init__ as shipped, and what replaces it.
+# pythonfmu's own package in the FMU's resources (pythonfmu3's in an FMI 3.0 FMU) imports its builder
+# (argparse, logging, xml.dom) in every process that runs the FMU; the slave needs none of it.  Its
+# __init__ as shipped, and what replaces it (:func:`_lazy_init`), by member.
+_BUILDER_IMPORT = "from .builder import FmuBuilder\n"
 _PYTHONFMU_INIT_MEMBER = "resources/pythonfmu/__init__.py"
 _PYTHONFMU_INIT = (
     "from ._version import __version__\n"
@@ -313,19 +316,36 @@ _PYTHONFMU_INIT = (
     "from .variables import Boolean, Integer, Real, String\n"
     "from .default_experiment import DefaultExperiment\n"
 )
-_PYTHONFMU_INIT_LAZY = (
-    '"""pythonfmu in this FMU: what the slave needs; the builder only when asked for (by wmr-cosim\'s build)."""\n\n'
+_PYTHONFMU3_INIT_MEMBER = "resources/pythonfmu3/__init__.py"
+_PYTHONFMU3_INIT = (
     "from ._version import __version__\n"
-    "from .enums import Fmi2Causality, Fmi2Initial, Fmi2Variability\n"
-    "from .fmi2slave import Fmi2Slave\n"
-    "from .variables import Boolean, Integer, Real, String\n"
-    "from .default_experiment import DefaultExperiment\n\n\n"
-    "def __getattr__(name):\n"
-    '    if name == "FmuBuilder":\n'
-    "        from .builder import FmuBuilder\n\n"
-    "        return FmuBuilder\n"
-    "    raise AttributeError(f\"module {__name__!r} has no attribute {name!r}\")\n"
+    "from .builder import FmuBuilder\n"
+    "from .cosimulation import CoSimulation\n"
+    "from .modelexchange import ModelExchange, Fmi3UpdateDiscreteStatesResult\n"
+    "from .enums import Fmi3Causality, Fmi3Initial, Fmi3Status, Fmi3Variability\n"
+    "from .fmi3slave import Fmi3Slave, Fmi3SlaveBase, Fmi3StepResult\n"
+    "from .variables import Boolean, Enumeration, Int32, Int64, UInt64, Float64, String, Dimension\n"
+    "from .default_experiment import DefaultExperiment\n"
+    "from .variable_types import Float64Type, EnumerationType\n"
+    "from .unit import BaseUnit, Unit\n"
 )
+
+
+def _lazy_init(shipped, library):
+    """``shipped`` (a pythonfmu package's __init__) without its builder import, which it gives when asked for."""
+    return (f'"""{library} in this FMU: what the slave needs; the builder only when asked for (by wmr-cosim\'s '
+            'build)."""\n\n' + shipped.replace(_BUILDER_IMPORT, "") + "\n\n"
+            "def __getattr__(name):\n"
+            '    if name == "FmuBuilder":\n'
+            "        from .builder import FmuBuilder\n\n"
+            "        return FmuBuilder\n"
+            "    raise AttributeError(f\"module {__name__!r} has no attribute {name!r}\")\n")
+
+
+_LAZY_INITS = {  # member -> (as shipped, its replacement)
+    _PYTHONFMU_INIT_MEMBER: (_PYTHONFMU_INIT, _lazy_init(_PYTHONFMU_INIT, "pythonfmu")),
+    _PYTHONFMU3_INIT_MEMBER: (_PYTHONFMU3_INIT, _lazy_init(_PYTHONFMU3_INIT, "pythonfmu3")),
+}
 
 
 _TABLE_TYPES = {"Float64": "Real", "Int32": "Integer"}  # FMI 3.0 element -> the declaration's type
@@ -356,8 +376,9 @@ def _install_loader(fmu, plan, tmp, guid, fmi=2):
                     out.writestr(f"{folder}/{loader.real_library_name(identifier)}", data)
                     out.write(compiled, binary)
                 else:
-                    if info.filename == _PYTHONFMU_INIT_MEMBER and data.decode() == _PYTHONFMU_INIT:
-                        data = _PYTHONFMU_INIT_LAZY.encode()
+                    shipped, lazy = _LAZY_INITS.get(info.filename, (None, None))
+                    if shipped is not None and data.decode() == shipped:
+                        data = lazy.encode()
                     info.compress_type = zipfile.ZIP_DEFLATED  # pythonfmu stores its members uncompressed
                     out.writestr(info, data)
             out.writestr(loader.MANIFEST_MEMBER, json.dumps(manifest, indent=1) + "\n")
