@@ -37,6 +37,10 @@ def test_gauss_seidel_over_fmi3_equals_the_in_process_loop(fmi3_run, runs):
     same_signals(fmi3_run, runs["gauss-seidel", True], 1e-9)
 
 
+def test_jacobi_over_fmi3_equals_the_fmi2_run(fmu3_dir, runs):
+    same_signals(simulate_ssp(fmu3_dir / "paper_case.ssp", algorithm="jacobi"), runs["jacobi", False], 1e-12)
+
+
 def test_a_system_mixing_fmi2_and_fmi3(fmu_dir, fmu3_dir, runs, tmp_path):
     """The plant and the planner FMI 2.0, the controllers and the disturbance FMI 3.0: the same run."""
     for name, folder in (("plant", fmu_dir), ("planner", fmu_dir), ("pifc", fmu3_dir), ("disturbance", fmu3_dir)):
