@@ -54,6 +54,11 @@ def host_section(component):
 - Run alone (`fmpy simulate {model}.fmu`), the DefaultExperiment runs {component.stop_time:g} s with
   the inputs at their start values; `{model}_in.csv`, `{model}_ref.csv` and `{model}_ref.opt`
   beside the FMU (written by `wmr-cosim build`) are its reference results.
+- The FMI 3.0 FMU (`wmr-cosim build --fmi 3`, in the output's `fmi3` folder) is the same model and
+  promises the same with FMI 3.0's calls: its loader is `binaries/x86_64-linux/{model}.so`, it
+  checks the `instantiationToken`, refused calls return `fmi3Error`, its variables are `Float64`
+  and `Int32` with the same value references, and FMI 3.0's independent variable `time` follows
+  them (docs/fmi3.md).
 """
 
 
