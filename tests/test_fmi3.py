@@ -185,8 +185,18 @@ def test_fmu_state_is_exact(fmu3_dir, name):
         s.doStep(0.1 * k, 0.1)
         again.append(outputs(s, component))
     assert again == first
-    s.terminate()
-    s.freeInstance()
+    fresh = slave(fmu_path(fmu3_dir, name), "fresh")  # never initialized: the state brings it all
+    state = fresh.deserializeFMUState(data)
+    fresh.setFMUState(state)
+    fresh.freeFMUState(state)
+    elsewhere = []
+    for k in range(5, 10):
+        fresh.doStep(0.1 * k, 0.1)
+        elsewhere.append(outputs(fresh, component))
+    assert elsewhere == first
+    for x in (s, fresh):
+        x.terminate()
+        x.freeInstance()
 
 
 def test_build_record_and_guid(fmu3_dir):
