@@ -153,8 +153,7 @@ class Execution:
             slave = FmuSlave(e.name, e.fmu_path, e.md, self.log)
             self.slaves[e.name] = slave
             self._guard(slave.instantiate)
-            self._guard(slave.call, "fmi2SetupExperiment", slave.fmu.setupExperiment, None, self.start_time,
-                        self.stop_time)
+            self._guard(slave.setup_experiment, self.start_time, self.stop_time)
         self._prepare()
 
     def _prepare(self):
@@ -174,9 +173,10 @@ class Execution:
             in_buf = (ctypes.c_double * max(1, n_in))()
             out_ptr = ctypes.cast(ctypes.byref(self.values, 8 * self._offset[name]), ctypes.POINTER(ctypes.c_double))
             comp = slave.component
-            inputs.append(Inputs(slave.fmi2SetReal, comp, in_vr, n_in, in_buf, gather, slave))
-            steps.append(Step(slave.fmi2DoStep, comp, slave))
-            outputs.append(Outputs(slave.fmi2GetReal, comp, out_vr, n_out, out_ptr, slave))
+            # FMI 2.0 and 3.0 alike: the slave's raw calls in FMI 2.0's shape (orchestrator.slave)
+            inputs.append(Inputs(slave.set_real, comp, in_vr, n_in, in_buf, gather, slave))
+            steps.append(Step(slave.do_step, comp, slave))
+            outputs.append(Outputs(slave.get_real, comp, out_vr, n_out, out_ptr, slave))
         self._plans = Plans(elements=tuple(zip(inputs, steps, outputs)), inputs=tuple(i for i in inputs if i.n),
                             steps=tuple(steps), outputs=tuple(outputs))
         row = ctypes.sizeof(ctypes.c_double) * len(self.columns)
@@ -197,7 +197,7 @@ class Execution:
         for e in self.system.elements:
             slave = self.slaves[e.name]
             if not entered:
-                self._guard(slave.call, "fmi2EnterInitializationMode", slave.fmu.enterInitializationMode)
+                self._guard(slave.enter_initialization_mode)
             if e.parameters:
                 self._guard(slave.set_values, dict(e.parameters))
         # Outputs known in initialization mode (e.g. the plant's initial state) reach their inputs,
@@ -211,8 +211,7 @@ class Execution:
         # before it show once they have left it (e.g. a positioning's first estimate reaches the planner).
         for inputs, step, outputs in self._plans.elements:
             self._write_inputs(inputs)
-            self._guard(step.slave.call, "fmi2ExitInitializationMode", step.slave.fmu.exitInitializationMode,
-                        user_error=True)
+            self._guard(step.slave.exit_initialization_mode, user_error=True)
             self._read_outputs(outputs)
         self.data[0] = np.ctypeslib.as_array(self.values)[: len(self.columns)]
         self.parameters = self._parameters()
@@ -229,15 +228,15 @@ class Execution:
         self._start_states = {}
         for e in self.system.elements:
             slave = self.slaves[e.name]
-            self._guard(slave.call, "fmi2EnterInitializationMode", slave.fmu.enterInitializationMode)
-            self._start_states[e.name] = self._guard(slave.call, "fmi2GetFMUstate", slave.fmu.getFMUstate)
+            self._guard(slave.enter_initialization_mode)
+            self._start_states[e.name] = self._guard(slave.call, *_state_call(slave, "get"))
 
     def restart(self):
         """Every FMU back to the state :meth:`keep_start` kept, the results cleared, then :meth:`initialize`
         with the elements' current parameters; :meth:`run` follows."""
         for name, state in self._start_states.items():
             slave = self.slaves[name]
-            self._guard(slave.call, "fmi2SetFMUstate", slave.fmu.setFMUstate, state)
+            self._guard(slave.call, *_state_call(slave, "set"), state)
         self._checked = 0
         self.data.fill(0.0)
         self.wall_time_s = float("nan")
@@ -247,7 +246,8 @@ class Execution:
         out = {}
         for e in self.system.elements:
             names = [v.name for v in e.md.modelVariables
-                     if v.causality in ("parameter", "calculatedParameter") and v.type in ("Real", "Integer")]
+                     if v.causality in ("parameter", "calculatedParameter")
+                     and v.type in ("Real", "Integer", "Float64", "Int32")]
             out[e.name] = self._guard(self.slaves[e.name].get_values, names) if names else {}
         return out
 
@@ -349,7 +349,7 @@ class Execution:
         reasons = [text for level, text in messages if level >= FMI_WARNING and "PyObject_CallMethod" not in text]
         t = self.times[failure.k]
         reason = "; ".join(reasons) if reasons else "the FMU gave no reason"
-        return SimulationError(f"{slave.name}: {failure.call} at t = {t:g} s failed: {reason}")
+        return SimulationError(f"{slave.name}: {slave.call_name(failure.call)} at t = {t:g} s failed: {reason}")
 
     def _status(self, slave, call, status, k):
         """:meth:`_check` outside the stepping loop: a failure becomes the SimulationError at once."""
@@ -388,10 +388,16 @@ class Execution:
         for name, state in getattr(self, "_start_states", {}).items():
             slave = self.slaves[name]
             if slave.instantiated and not slave.fatal:
-                slave.fmu.freeFMUstate(state)
+                _state_call(slave, "free")[1](state)
         self._start_states = {}
         for slave in self.slaves.values():
             slave.close()
+
+
+def _state_call(slave, kind):
+    """fmi2Get/Set/FreeFMUstate (FMI 3.0: fmi3...FMUState) of ``slave``: (its name, fmpy's method)."""
+    method = f"{kind}FMUstate" if slave.fmi == 2 else f"{kind}FMUState"
+    return f"fmi{slave.fmi}{method[0].upper()}{method[1:]}", getattr(slave.fmu, method)
 
 
 def _never():

@@ -280,7 +280,7 @@ def _member(name):
     return path.as_posix()
 
 
-def write_ssp(structure, path, resources=None):
+def write_ssp(structure, path, resources=None, version=SSP_VERSION):
     """Write ``structure`` as the ``.ssp`` archive ``path``, atomically.
 
     Parameters
@@ -302,7 +302,12 @@ def write_ssp(structure, path, resources=None):
     ValueError
         If the structure is inconsistent (see :func:`ssd_bytes`), a component's FMU is not
         among the resources, or two members would have the same name.
+
+    ``version`` "2.0" writes SSP 2.0 documents (:mod:`.ssp2`).
     """
+    from .ssp2 import writers
+
+    ssd_bytes, ssv_bytes = writers(version)
     path = Path(path)
     members = {SSD_NAME: ssd_bytes(structure)}
     for component in structure.components:

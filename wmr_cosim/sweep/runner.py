@@ -29,7 +29,7 @@ from ..fileio import atomic_write, ensure_output_dir, write_json
 from ..orchestrator.interrupt import RunInterrupted, StopSignals, deferring
 from ..orchestrator.master import DEFAULT_BOUND, Execution
 from ..orchestrator.simulate import resolve_settings
-from ..orchestrator.system import SETTABLE, load_system, parse_value
+from ..orchestrator.system import SETTABLE, load_system, parse_value, type_kind
 from ..ssp.read import open_ssp
 from .metrics import metric_columns
 from .plan import Axis, make_plan, parse_grid, parse_monte_carlo, parse_range
@@ -92,7 +92,7 @@ class _Checker:
         if var_name == "h" and element_name in self.system.sampling_periods():
             raise UserError(f"{option} {name}: the sampling period cannot be swept (the communication step is "
                             f"the same for every run); give --set {name}=... and --step instead")
-        if var.type not in ("Real", "Integer", "Enumeration"):
+        if type_kind(var.type) not in ("Real", "Integer"):
             raise UserError(f"{option} {name}: a {var.type} parameter cannot be swept")
         return element, var
 
@@ -100,7 +100,7 @@ class _Checker:
         element, var = self.variable(name, option)
         if isinstance(value, str):
             return parse_value(var, value, f"{option} {name}")
-        if var.type == "Real":
+        if type_kind(var.type) == "Real":
             return float(value)
         if float(value) != round(float(value)):
             raise UserError(f"{option} {name}: {var.name} is {var.type}; {value!r} is not one of its values")
@@ -108,7 +108,7 @@ class _Checker:
 
     def nominal(self, name):
         element, var = self.variable(name, "--monte-carlo")
-        if var.type != "Real":
+        if type_kind(var.type) != "Real":
             raise UserError(f"--monte-carlo {name}: {var.name} is {var.type}; only Real parameters are drawn")
         return float(element.parameters.get(var.name, var.start))
 

@@ -1,4 +1,11 @@
-"""The FMUs' own binary: ``fmi2_loader.c``, compiled per FMU at build time.
+"""The FMUs' own binary: ``fmi2_loader.c`` (FMI 2.0) or ``fmi3_loader.c`` (FMI 3.0), compiled per FMU at build time.
+
+Both include ``table.h`` (the generated table), ``python_host.h`` (bringing the interpreter,
+opening pythonfmu's library) and ``instances.h`` (an instance's phase, refusals, the check of
+value references).  What follows
+says it for FMI 2.0; the FMI 3.0 loader does the same with FMI 3.0's calls, at
+``binaries/x86_64-linux/<model>.so``, and also hands the start time to the slave (pythonfmu3
+drops it; see its header).
 
 pythonfmu's library calls the Python C API without being linked against libpython, so
 on its own an FMU loads only into a process that already runs Python.  The loader is
@@ -29,9 +36,14 @@ from pathlib import Path
 __all__ = ["SOURCE", "REFUSAL_VR", "LoaderPlan", "loader_plan", "real_library_name", "compile_loader",
            "fmi_headers", "MANIFEST_MEMBER"]
 
-from ..fmi2 import LOADER_MANIFEST, REFUSAL_VR
+from ..fmu_slave import LOADER_MANIFEST, REFUSAL_VR, START_TIME_VR, STOP_TIME_VR
 
 SOURCE = Path(__file__).resolve().parent / "fmi2_loader.c"
+SOURCES = {2: SOURCE, 3: SOURCE.with_name("fmi3_loader.c")}
+# Included by both: the interpreter and pythonfmu's library; the instance and its bookkeeping
+COMMON = tuple(SOURCE.with_name(name) for name in ("table.h", "python_host.h", "instances.h"))
+# binaries/<folder> of the Linux x86-64 binary: FMI 2.0's platform name, FMI 3.0's
+PLATFORM_FOLDERS = {2: "linux64", 3: "x86_64-linux"}
 MANIFEST_MEMBER = f"resources/{LOADER_MANIFEST}"
 
 
@@ -43,13 +55,28 @@ class LoaderPlan:
     libpython: str | None  # the full path of the building Python's shared library
     soname: str | None
     problem: str | None  # None: the loader can be built
+    fmi: int = 2
+
+    @property
+    def source(self):
+        return SOURCES[self.fmi]
 
     def fingerprint(self):
-        return f"loader {self.compiler} {self.libpython} {self.soname} {SOURCE.read_bytes().hex()}\n"
+        if not self.source.exists():
+            return f"loader {self.compiler} {self.libpython} {self.soname} none\n"
+        source = b"".join(p.read_bytes() for p in (self.source, *COMMON)).hex()
+        return f"loader {self.compiler} {self.libpython} {self.soname} {source}\n"
 
 
-def loader_plan():
-    """The :class:`LoaderPlan` of this machine and Python."""
+def loader_plan(fmi=2):
+    """The :class:`LoaderPlan` of this machine and Python for FMI version ``fmi``."""
+    plan = _machine_plan()
+    if plan.problem is None and not SOURCES[fmi].exists():
+        plan = LoaderPlan(plan.compiler, None, None, f"no loader for FMI {fmi}.0 in this version")
+    return LoaderPlan(plan.compiler, plan.libpython, plan.soname, plan.problem, fmi)
+
+
+def _machine_plan():
     cc = os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc"
     compiler = shutil.which(cc.split()[0]) or shutil.which("cc")
     soname = sysconfig.get_config_var("INSTSONAME")
@@ -75,7 +102,7 @@ def _c_string(text):
 
 def _table(model_identifier, variables, plan, guid):
     """The generated header: names, the GUID and the variables by value reference."""
-    codes = {"input": "i", "output": "o", "parameter": "p", "calculatedParameter": "c"}
+    codes = {"input": "i", "output": "o", "parameter": "p", "calculatedParameter": "c", "independent": "t"}
     types = {"Real": "R", "Integer": "I"}
     by_vr = sorted(variables, key=lambda v: v[0])
     if [v[0] for v in by_vr] != list(range(len(by_vr))):
@@ -89,6 +116,8 @@ def _table(model_identifier, variables, plan, guid):
         f"#define WMR_LIBPYTHON {_c_string(plan.libpython)}\n"
         f"#define WMR_LIBPYTHON_SONAME {_c_string(plan.soname)}\n"
         f"#define WMR_REFUSAL_VR {REFUSAL_VR}u\n"
+        f"#define WMR_START_TIME_VR {START_TIME_VR}u\n"
+        f"#define WMR_STOP_TIME_VR {STOP_TIME_VR}u\n"
         f"static const wmr_variable WMR_VARIABLES[] = {{\n{rows}\n}};\n"
     )
 
@@ -114,8 +143,9 @@ def compile_loader(model_identifier, variables, out_path, plan, work_dir, guid):
     table.write_text(_table(model_identifier, variables, plan, guid))
     command = [
         plan.compiler, "-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-format-truncation",
+        "-Wno-unused-parameter",
         "-fvisibility=hidden", "-Wl,-z,nodelete", f"-I{fmi_headers()}", f"-I{work_dir}",
-        '-DWMR_TABLE="wmr_table.h"', "-o", str(out_path), str(SOURCE), "-ldl", "-lpthread", "-lm",
+        '-DWMR_TABLE="wmr_table.h"', "-o", str(out_path), str(plan.source), "-ldl", "-lpthread", "-lm",
     ]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
