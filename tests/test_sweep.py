@@ -74,6 +74,15 @@ def test_runs_in_one_worker_equal_fresh_runs_to_the_bit_after_failed_and_diverge
     assert again.iloc[0].drop("planner.eps_x").equals(table.iloc[3].drop(["planner.eps_x", "pifc_v.beta", "result"]))
 
 
+def test_fmi3_instances_are_reset_as_exactly(fmu3_dir):
+    """The FMI 3.0 set (fmi3Get/SetFMUState): a run after a refused one equals a fresh run to the bit."""
+    ssp = fmu3_dir / "paper_case.ssp"
+    table = sweep(ssp, grid=["pifc_v.beta=0.5,4"], stop_time=5.0, scheduler="synchronous", full_results=True)
+    assert table["status"].tolist() == ["failed", "ok"] and "beta" in table.at[0, "reason"]
+    fresh = simulate_ssp(ssp, stop_time=5.0, overrides=["pifc_v.beta=4"])
+    np.testing.assert_array_equal(table.at[1, "result"].data, fresh.data)
+
+
 def test_the_metrics_of_the_paper_case_are_those_of_its_summary(runs):
     result = runs[("gauss-seidel", False)]
     metrics = run_metrics(result)
