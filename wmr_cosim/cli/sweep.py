@@ -22,7 +22,8 @@ def add_commands(subparsers):
         "worker must reach the SSP at the same path). Writes DIR/sweep.csv (one row per run: the parameters, "
         "status ok/diverged/failed with the reason, and the metrics), DIR/sweep.json and the figures. The same "
         "seed gives the same table whatever the number of workers. Exit status: 0 done (whatever the runs' "
-        "statuses), 2 bad input, 130 interrupted (the finished rows are kept; --resume continues), 1 internal fault.",
+        "statuses), 2 bad input, 128 + the signal number when stopped (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP: the "
+        "finished rows are kept; --resume continues), 1 internal fault.",
     )
     p.add_argument("ssp", nargs="?", metavar="SSP", help="an .ssp archive, a folder with SystemStructure.ssd, "
                    "or an .ssd file (default: the paper case, built into DIR/fmus if needed)")
@@ -49,7 +50,7 @@ def add_commands(subparsers):
     p.add_argument("--workers", type=count, metavar="N", help="worker processes of the local cluster "
                    "(default: one per core)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler (tcp://host:8786) to run on instead "
-                   "of a local cluster")
+                   "of a local cluster; 'synchronous': in this process, one run after the other")
     p.add_argument("--resume", action="store_true", help="keep the rows of an interrupted sweep of the same plan "
                    "in DIR and run only the others")
     p.add_argument("--batch", type=count, metavar="N", help="runs per Dask task (default: the runs over 8 tasks "
