@@ -362,18 +362,19 @@ class FmuSlave:
 
     def close(self):
         """Terminate and free the instance; after a fatal error leave it alone (module docstring)."""
-        _FMI3_INSTANCES.pop(getattr(self, "_environment", None), None)
         if not self.instantiated or self.fatal:
+            _FMI3_INSTANCES.pop(getattr(self, "_environment", None), None)
             return
         try:
             try:
-                self.fmu.terminate()
+                self.fmu.terminate()  # its messages (one refusing it in initialization mode) go to this log
             except FMICallException:
                 pass
             free = self.fmu.fmi2FreeInstance if self.fmi == 2 else self.fmu.fmi3FreeInstance
             free(self.component)  # the library stays loaded (module docstring)
         finally:
             self.instantiated = False
+            _FMI3_INSTANCES.pop(getattr(self, "_environment", None), None)
 
 
 # A variable's type -> the type in the name of fmpy's get/set method for it (FMI 2.0 and 3.0)
