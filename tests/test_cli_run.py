@@ -52,7 +52,7 @@ def test_paper_case_from_scratch(paper_run):
     out, r = paper_run
     assert r.returncode == 0, r.stderr
     assert r.stderr == ""  # no progress bar when stderr is not a terminal, no warnings
-    for name in ["results.csv", "summary.json", "fmus/paper_case.ssp", "fmus/wmr_pifc.fmu"] + FIGURES:
+    for name in ["results.csv", "summary.json", "fmus/paper_case.ssp", "fmus/intelligent_space.ssp", "fmus/wmr_pifc.fmu"] + FIGURES:
         assert (out / name).is_file(), name
     summary = json.loads((out / "summary.json").read_text())
     for key, (published, half_digit) in PAPER_CASE.items():

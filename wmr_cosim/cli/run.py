@@ -85,16 +85,19 @@ def _listing(inputs):
 
 def _paper_case(out, quiet):
     from ..components.build import build_all
+    from ..ssp.intelligent_space import write_intelligent_space
     from ..ssp.paper_case import write_paper_case
 
     fmus = out / "fmus"
     fmus.mkdir(exist_ok=True)
-    results = build_all(fmus) + [write_paper_case(fmus)]
+    results = build_all(fmus)
+    paper = write_paper_case(fmus)
+    results += [paper, write_intelligent_space(fmus)]  # the scenario beside it, for a run of its own
     if not quiet:
         for r in results:
             if r.built:
                 print(f"built {r.path}")
-    return results[-1].path
+    return paper.path
 
 
 class _Progress:
