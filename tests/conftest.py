@@ -57,6 +57,20 @@ def fmu_dir(cli_build):
 
 
 @pytest.fixture(scope="session")
+def fmu3_dir(tmp_path_factory):
+    """``wmr-cosim build --fmi 3 --out DIR`` run in-process once per session: DIR/fmi3, with the
+    FMI 3.0 FMUs, their reference results, paper_case.ssp and intelligent_space.ssp (SSP 2.0)."""
+    from wmr_cosim.cli import main
+
+    folder = tmp_path_factory.mktemp("build3") / "fmus"
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        status = main(["build", "--out", str(folder), "--fmi", "3"])
+    assert status == 0, out.getvalue()
+    return folder / "fmi3"
+
+
+@pytest.fixture(scope="session")
 def paper_ssp(fmu_dir):
     return write_paper_case(fmu_dir).path
 
@@ -168,3 +182,24 @@ def get(slave, *names):
 
 def set_(slave, **values):
     slave.setReal([slave.vr[n] for n in values], list(values.values()))
+
+
+# A process that ran pythonfmu FMUs aborts at exit now and then, in native exit handlers after
+# Python's own (README, the known defect under "Using the FMUs in another tool"); the command line ends with os._exit for that reason
+# (wmr_cosim.cli.console).  The test process does the same once pytest is done, keeping its status.
+_EXIT_STATUS = []
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT_STATUS.append(int(exitstatus))
+
+
+def pytest_unconfigure(config):
+    if _EXIT_STATUS and not hasattr(config, "workerinput"):  # not in a pytest-xdist worker
+        import atexit as _atexit
+        import sys as _sys
+
+        _atexit._run_exitfuncs()
+        _sys.stdout.flush()
+        _sys.stderr.flush()
+        os._exit(_EXIT_STATUS[-1])

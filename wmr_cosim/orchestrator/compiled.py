@@ -24,7 +24,7 @@ from pathlib import Path
 from ..cache import cache_dir
 from ..core.errors import UserError
 
-__all__ = ["SOURCE", "loop_library", "CompiledLoop", "loop_choice"]
+__all__ = ["SOURCE", "loop_library", "CompiledLoop", "loop_choice", "compilable"]
 
 SOURCE = Path(__file__).resolve().parent / "compiled_loop.c"
 _FLAGS = ["-shared", "-fPIC", "-O2", "-std=c11", "-ffp-contract=off", "-fvisibility=hidden"]
@@ -123,6 +123,20 @@ def loop_choice():
 
 def _address(function):
     return ctypes.cast(function, ctypes.c_void_p).value
+
+
+def compilable(elements):
+    """Whether the compiled loop can make the calls of ``elements`` (per element ``(Inputs, Step, Outputs)``):
+    every one a C function of an FMI 2.0 library (the C loop calls them with FMI 2.0's signatures), or the
+    same shape exported by this project's FMI 3.0 loader (``wmr_set_float64``, ``wmr_do_step``,
+    ``wmr_get_float64``), not a Python callable standing in for one (another FMI 3.0 slave's, say)."""
+    for inputs, step, outputs in elements:
+        for function, names in ((inputs.set_real, ("fmi2SetReal", "wmr_set_float64")),
+                                (step.do_step, ("fmi2DoStep", "wmr_do_step")),
+                                (outputs.get_real, ("fmi2GetReal", "wmr_get_float64"))):
+            if not isinstance(function, ctypes._CFuncPtr) or getattr(function, "__name__", None) not in names:
+                return False
+    return True
 
 
 class CompiledLoop:

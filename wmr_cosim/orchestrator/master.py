@@ -31,7 +31,7 @@ import numpy as np
 
 from ..core.errors import SimulationError, UserError
 from .algorithms import ALGORITHMS, Inputs, LoopState, Outputs, Plans, Step, Stopped
-from .compiled import CompiledLoop, loop_choice
+from .compiled import CompiledLoop, compilable, loop_choice
 from .interrupt import RunInterrupted
 from .slave import FMI_FATAL, FMI_WARNING, FmiCallFailed, FmiLog, FmuSlave
 
@@ -153,8 +153,7 @@ class Execution:
             slave = FmuSlave(e.name, e.fmu_path, e.md, self.log)
             self.slaves[e.name] = slave
             self._guard(slave.instantiate)
-            self._guard(slave.call, "fmi2SetupExperiment", slave.fmu.setupExperiment, None, self.start_time,
-                        self.stop_time)
+            self._guard(slave.setup_experiment, self.start_time, self.stop_time)
         self._prepare()
 
     def _prepare(self):
@@ -174,9 +173,10 @@ class Execution:
             in_buf = (ctypes.c_double * max(1, n_in))()
             out_ptr = ctypes.cast(ctypes.byref(self.values, 8 * self._offset[name]), ctypes.POINTER(ctypes.c_double))
             comp = slave.component
-            inputs.append(Inputs(slave.fmi2SetReal, comp, in_vr, n_in, in_buf, gather, slave))
-            steps.append(Step(slave.fmi2DoStep, comp, slave))
-            outputs.append(Outputs(slave.fmi2GetReal, comp, out_vr, n_out, out_ptr, slave))
+            # FMI 2.0 and 3.0 alike: the slave's raw calls in FMI 2.0's shape (orchestrator.slave)
+            inputs.append(Inputs(slave.set_real, comp, in_vr, n_in, in_buf, gather, slave))
+            steps.append(Step(slave.do_step, comp, slave))
+            outputs.append(Outputs(slave.get_real, comp, out_vr, n_out, out_ptr, slave))
         self._plans = Plans(elements=tuple(zip(inputs, steps, outputs)), inputs=tuple(i for i in inputs if i.n),
                             steps=tuple(steps), outputs=tuple(outputs))
         row = ctypes.sizeof(ctypes.c_double) * len(self.columns)
@@ -184,17 +184,20 @@ class Execution:
         self._loop_state = LoopState(self.values, self.start_time, self.step_size, ctypes.memmove, row,
                                      ctypes.addressof(self.values), self.data.ctypes.data, self._check, stopped)
         # The stepping loop: the compiled one where it can be had (orchestrator/compiled.py), else Python's.
-        self.loop_kind = loop_choice()
+        self.loop_kind = loop_choice() if compilable(self._plans.elements) else "python"
         self._compiled = None
         if self.loop_kind == "compiled":
             self._compiled = CompiledLoop(self._plans.elements, self.values, len(self.columns), self.data,
                                           jacobi=self.algorithm == "jacobi")
 
-    def initialize(self):
-        """Parameters, initial values through the connections, then leave initialization mode."""
+    def initialize(self, entered=False):
+        """Parameters, initial values through the connections, then leave initialization mode.
+
+        ``entered``: the FMUs are in initialization mode already (:meth:`restart`)."""
         for e in self.system.elements:
             slave = self.slaves[e.name]
-            self._guard(slave.call, "fmi2EnterInitializationMode", slave.fmu.enterInitializationMode)
+            if not entered:
+                self._guard(slave.enter_initialization_mode)
             if e.parameters:
                 self._guard(slave.set_values, dict(e.parameters))
         # Outputs known in initialization mode (e.g. the plant's initial state) reach their inputs,
@@ -208,17 +211,43 @@ class Execution:
         # before it show once they have left it (e.g. a positioning's first estimate reaches the planner).
         for inputs, step, outputs in self._plans.elements:
             self._write_inputs(inputs)
-            self._guard(step.slave.call, "fmi2ExitInitializationMode", step.slave.fmu.exitInitializationMode,
-                        user_error=True)
+            self._guard(step.slave.exit_initialization_mode, user_error=True)
             self._read_outputs(outputs)
         self.data[0] = np.ctypeslib.as_array(self.values)[: len(self.columns)]
         self.parameters = self._parameters()
+
+    # -- running again with other parameters ----------------------------------------------
+
+    def keep_start(self):
+        """After :meth:`setup`: enter initialization mode and keep every FMU's state there.
+
+        :meth:`restart` then runs the system again, with the elements' parameters as they are
+        then, on the same instances: a state taken in initialization mode holds every variable
+        at its start value and makes parameters settable again (docs/cosimulation.md, FMU state).
+        """
+        self._start_states = {}
+        for e in self.system.elements:
+            slave = self.slaves[e.name]
+            self._guard(slave.enter_initialization_mode)
+            self._start_states[e.name] = self._guard(slave.call, *_state_call(slave, "get"))
+
+    def restart(self):
+        """Every FMU back to the state :meth:`keep_start` kept, the results cleared, then :meth:`initialize`
+        with the elements' current parameters; :meth:`run` follows."""
+        for name, state in self._start_states.items():
+            slave = self.slaves[name]
+            self._guard(slave.call, *_state_call(slave, "set"), state)
+        self._checked = 0
+        self.data.fill(0.0)
+        self.wall_time_s = float("nan")
+        self.initialize(entered=True)
 
     def _parameters(self):
         out = {}
         for e in self.system.elements:
             names = [v.name for v in e.md.modelVariables
-                     if v.causality in ("parameter", "calculatedParameter") and v.type in ("Real", "Integer")]
+                     if v.causality in ("parameter", "calculatedParameter")
+                     and v.type in ("Real", "Integer", "Float64", "Int32")]
             out[e.name] = self._guard(self.slaves[e.name].get_values, names) if names else {}
         return out
 
@@ -320,7 +349,7 @@ class Execution:
         reasons = [text for level, text in messages if level >= FMI_WARNING and "PyObject_CallMethod" not in text]
         t = self.times[failure.k]
         reason = "; ".join(reasons) if reasons else "the FMU gave no reason"
-        return SimulationError(f"{slave.name}: {failure.call} at t = {t:g} s failed: {reason}")
+        return SimulationError(f"{slave.name}: {slave.call_name(failure.call)} at t = {t:g} s failed: {reason}")
 
     def _status(self, slave, call, status, k):
         """:meth:`_check` outside the stepping loop: a failure becomes the SimulationError at once."""
@@ -356,8 +385,19 @@ class Execution:
         )
 
     def close(self):
+        for name, state in getattr(self, "_start_states", {}).items():
+            slave = self.slaves[name]
+            if slave.instantiated and not slave.fatal:
+                _state_call(slave, "free")[1](state)
+        self._start_states = {}
         for slave in self.slaves.values():
             slave.close()
+
+
+def _state_call(slave, kind):
+    """fmi2Get/Set/FreeFMUstate (FMI 3.0: fmi3...FMUState) of ``slave``: (its name, fmpy's method)."""
+    method = f"{kind}FMUstate" if slave.fmi == 2 else f"{kind}FMUState"
+    return f"fmi{slave.fmi}{method[0].upper()}{method[1:]}", getattr(slave.fmu, method)
 
 
 def _never():

@@ -59,6 +59,7 @@ def intelligent_space_structure():
     return system_structure(INTELLIGENT_SPACE)
 
 
-def write_intelligent_space(out_dir, force=False):
-    """Write ``out_dir/intelligent_space.ssp`` over the FMUs built in ``out_dir``, unless up to date."""
-    return write_system(INTELLIGENT_SPACE, out_dir, force)
+def write_intelligent_space(out_dir, force=False, fmi=2):
+    """Write ``out_dir/intelligent_space.ssp`` over the FMI ``fmi`` FMUs built in ``out_dir``, unless up to date
+    (SSP 1.0 over FMI 2.0, SSP 2.0 over FMI 3.0)."""
+    return write_system(INTELLIGENT_SPACE, out_dir, force, fmi)

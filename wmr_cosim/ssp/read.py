@@ -40,6 +40,7 @@ from .model import (
     Connection,
     Connector,
     MasterSettings,
+    SSP2_TYPES,
     ParameterValue,
     SystemStructure,
 )
@@ -140,7 +141,8 @@ class _Reader:
         self.units = self._units(root.find("ssd:Units", NAMESPACES))
         system = root.find("ssd:System", NAMESPACES)
         structure = SystemStructure(name=root.get("name"), system_name=system.get("name"),
-                                    description=system.get("description"), units=self.units)
+                                    description=system.get("description"), units=self.units,
+                                    version=root.get("version"))
         if system.find("ssd:ParameterBindings", NAMESPACES) is not None:
             raise self.fail(system, f"system '{structure.system_name}' has parameter bindings, which are not "
                             "supported: bind the parameters on its components")
@@ -196,7 +198,7 @@ class _Reader:
         typed = [t for t in _children(element) if t.tag.startswith(f"{{{NAMESPACES['ssc']}}}")]
         if not typed:
             return Connector(name, element.get("kind"), type=None)
-        type_ = _local(typed[0])
+        type_ = SSP2_TYPES.get(_local(typed[0]), _local(typed[0]))  # SSP 2.0's Float64 is a Real (ssp2)
         if type_ not in VALUE_TYPES:
             raise self.fail(typed[0], f"connector '{name}' of component '{component}' is of type {type_}, "
                             "which is not supported")
@@ -231,7 +233,7 @@ class _Reader:
         for parameter in element.iterfind("ssv:Parameters/ssv:Parameter", NAMESPACES):
             name = parameter.get("name")
             value = _children(parameter)[0]
-            type_ = _local(value)
+            type_ = SSP2_TYPES.get(_local(value), _local(value))
             if type_ not in VALUE_TYPES:
                 raise _error(where, value, f"parameter '{name}' is of type {type_}, which is not supported")
             if any(e.name == name for e in entries):
