@@ -243,12 +243,19 @@ class Execution:
         self.initialize(entered=True)
 
     def _parameters(self):
+        """Every parameter's value: those set and the start values (what FMI makes them), and the calculated
+        parameters read from the FMU (the only ones it computes)."""
         out = {}
+        numeric = ("Real", "Integer", "Float64", "Int32")
         for e in self.system.elements:
-            names = [v.name for v in e.md.modelVariables
-                     if v.causality in ("parameter", "calculatedParameter")
-                     and v.type in ("Real", "Integer", "Float64", "Int32")]
-            out[e.name] = self._guard(self.slaves[e.name].get_values, names) if names else {}
+            given = e.values()
+            values = {v.name: given[v.name] for v in e.md.modelVariables
+                      if v.causality == "parameter" and v.type in numeric}
+            calculated = [v.name for v in e.md.modelVariables if v.type in numeric and (
+                v.causality == "calculatedParameter" or (v.causality == "parameter" and values[v.name] is None))]
+            if calculated:
+                values.update(self._guard(self.slaves[e.name].get_values, calculated))
+            out[e.name] = {v.name: values[v.name] for v in e.md.modelVariables if v.name in values}
         return out
 
     def _write_inputs(self, inputs):

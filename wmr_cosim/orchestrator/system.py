@@ -94,6 +94,8 @@ class Element:
 
 
 def _start(var):
+    if var.start is None:
+        return None
     if type_kind(var.type) in ("Integer", "Boolean"):  # FMI 3.0's Int32 too
         return int(var.start)
     return float(var.start)
