@@ -70,7 +70,7 @@ def test_an_unknown_loop_and_a_compiled_loop_without_a_compiler_are_user_errors(
     assert compiled.loop_choice() == "python"  # the plain loop, no error
 
 
-def test_without_a_compiler_a_run_takes_the_python_loop_with_the_same_results(paper_ssp, tmp_path, runs):
+def test_without_a_compiler_a_run_takes_the_python_loop_with_the_same_results(paper_ssp, tmp_path, monkeypatch):
     """A process with an empty cache and no compiler on PATH (a user without gcc)."""
     code = ("import sys, numpy as np; from wmr_cosim.orchestrator.simulate import simulate_ssp; "
             "from wmr_cosim.orchestrator import compiled; r = simulate_ssp(sys.argv[1], stop_time=20); "
@@ -81,7 +81,7 @@ def test_without_a_compiler_a_run_takes_the_python_loop_with_the_same_results(pa
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["python"]
-    reference = runs[("gauss-seidel", False)].data[:201]
+    reference = _run(monkeypatch, "compiled", paper_ssp, stop_time=20).data  # the compiled loop, here
     np.testing.assert_array_equal(np.load(tmp_path / "data.npy"), reference)
 
 
