@@ -152,13 +152,13 @@ def figure_clearance(result, plant_name, path=None):
     """The robot's distance to the nearest obstacle or person versus time, and the 0.5 m it must keep."""
     from ..core.intelligent_space import REQUIRED_CLEARANCE
 
-    targets = clearance_targets(result)
-    x, y = result.signal(f"{plant_name}.x"), result.signal(f"{plant_name}.y")
+    times, x, y = list(result.times), list(result.signal(f"{plant_name}.x")), list(result.signal(f"{plant_name}.y"))
     fig, ax = _new(7.2, 3.6)
-    for target in targets:
-        d, _ = clearance_series(list(result.times), list(x), list(y), [target])
-        ax.plot(result.times, d, lw=0.8, label=target.name)
-    nearest, _ = clearance_series(list(result.times), list(x), list(y), targets)
+    each = []
+    for target in clearance_targets(result):
+        each.append(clearance_series(times, x, y, [target])[0])
+        ax.plot(result.times, each[-1], lw=0.8, label=target.name)
+    nearest = np.min(each, axis=0)  # what clearance_series over all the targets gives
     ax.plot(result.times, nearest, "k-", lw=1.6, label="nearest")
     ax.axhline(REQUIRED_CLEARANCE, color="r", ls="--", lw=1.0, label=f"{REQUIRED_CLEARANCE:g} m")
     ax.set(xlabel="t [s]", ylabel="clearance [m]", xlim=(result.times[0], result.times[-1]),
