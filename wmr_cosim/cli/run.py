@@ -137,9 +137,13 @@ def _run(args, stop):
     from ..orchestrator.simulate import simulate_ssp
 
     limits = parse_limits(args.unpack_limits) if args.unpack_limits is not None else None
-    figures = () if args.no_plots else __import__("wmr_cosim.figures.run", fromlist=["FIGURES"]).FIGURES.values()
-    animation = (__import__("wmr_cosim.figures.run", fromlist=["ANIMATION"]).ANIMATION,) if args.animate else ()
-    out = ensure_output_dir(args.out, (RESULTS, SUMMARY, FAILURE, PARTIAL, *figures, *animation))
+    drawn = []  # what the figures may write, replaced with the results as one set
+    if not args.no_plots or args.animate:
+        from ..figures import run as run_figures  # matplotlib: only for a run that draws
+
+        drawn = [*(() if args.no_plots else run_figures.FIGURES.values()),
+                 *((run_figures.ANIMATION,) if args.animate else ())]
+    out = ensure_output_dir(args.out, (RESULTS, SUMMARY, FAILURE, PARTIAL, *drawn))
     quiet = args.quiet
     ssp = Path(args.ssp) if args.ssp else _paper_case(out, quiet)
     order = [s.strip() for s in args.order.split(",")] if args.order else None
@@ -169,14 +173,13 @@ def _run(args, stop):
         raise
     progress.close()
     figures = []
-    if not args.no_plots or args.animate:
-        from ..figures.run import ANIMATION, write_animation, write_figures
-
+    if drawn:
         def more():
             if not args.no_plots:
-                figures.extend(write_figures(result, out))
+                figures.extend(run_figures.write_figures(result, out))
             if args.animate:
-                figures.append(write_animation(result, out / ANIMATION, frames=args.animate))
+                figures.append(run_figures.write_animation(result, out / run_figures.ANIMATION,
+                                                           frames=args.animate))
     # results.csv, the figures and summary.json replace the earlier ones together: a signal before the
     # last is written leaves all of them as they were, one during the renames takes effect after them.
     # While they are written a signal is only noted and acted on between two files (raised inside
@@ -187,7 +190,7 @@ def _run(args, stop):
 
     with deferring(stop):
         summary = write_results(result, out, ssp, in_process=args.in_process,
-                                more=more if not args.no_plots or args.animate else None,
+                                more=more if drawn else None,
                                 checkpoint=checkpoint)
     checkpoint()  # a signal during the renames
     written = [out / RESULTS, out / SUMMARY, *figures]
