@@ -21,7 +21,8 @@ def add_commands(subparsers):
         help="co-simulate an SSP (default: the paper case) and write results.csv, summary.json and figures",
         description="Co-simulate the system of an SSP 1.0 archive (or a folder with SystemStructure.ssd) with "
         "the FMUs it contains. Without SSP the paper case is run: its FMUs and paper_case.ssp are built into "
-        "DIR/fmus if needed. Writes DIR/results.csv (time, then <element>.<variable> for every output), "
+        "DIR/fmus if needed. Writes DIR/results.csv (time, then <element>.<variable> for every output; "
+        "--results npy or both for results.npy), "
         "DIR/summary.json and the paper's Figs. 7-10. Exit status: 0 done, 2 bad input, 3 the simulation "
         "failed (e.g. the loop diverged; DIR/failure.json says why), 1 internal fault.",
     )
@@ -47,6 +48,9 @@ def add_commands(subparsers):
     p.add_argument("--in-process", action="store_true",
                    help="run the system from the core math of its components, without FMUs (same parameters, order "
                    "and columns)")
+    p.add_argument("--results", choices=("csv", "npy", "both"), default="csv",
+                   help="results file: results.csv, results.npy (a NumPy structured array, time first: np.load "
+                   "gives what fmpy.util.plot_result draws and pandas.DataFrame takes), or both (default csv)")
     p.add_argument("--no-plots", action="store_true", help="do not write the figures")
     p.add_argument("--animate", nargs="?", const=ANIMATION_FRAMES, type=_frames, metavar="FRAMES",
                    help="also write animation.gif, the run as an animation (the robot, its trail and the people) "
@@ -133,7 +137,7 @@ def run(args):
 def _run(args, stop):
     from ..orchestrator.interrupt import RunInterrupted, deferring
     from ..orchestrator.master import DEFAULT_BOUND
-    from ..orchestrator.results import FAILURE, PARTIAL, RESULTS, SUMMARY, write_failure, write_results
+    from ..orchestrator.results import FAILURE, FORMATS, PARTIAL, RESULTS, RESULTS_NPY, SUMMARY, write_failure, write_results
     from ..orchestrator.simulate import simulate_ssp
 
     limits = parse_limits(args.unpack_limits) if args.unpack_limits is not None else None
@@ -143,7 +147,7 @@ def _run(args, stop):
 
         drawn = [*(() if args.no_plots else run_figures.FIGURES.values()),
                  *((run_figures.ANIMATION,) if args.animate else ())]
-    out = ensure_output_dir(args.out, (RESULTS, SUMMARY, FAILURE, PARTIAL, *drawn))
+    out = ensure_output_dir(args.out, (RESULTS, RESULTS_NPY, SUMMARY, FAILURE, PARTIAL, *drawn))
     quiet = args.quiet
     ssp = Path(args.ssp) if args.ssp else _paper_case(out, quiet)
     order = [s.strip() for s in args.order.split(",")] if args.order else None
@@ -191,9 +195,9 @@ def _run(args, stop):
     with deferring(stop):
         summary = write_results(result, out, ssp, in_process=args.in_process,
                                 more=more if drawn else None,
-                                checkpoint=checkpoint)
+                                checkpoint=checkpoint, results=args.results)
     checkpoint()  # a signal during the renames
-    written = [out / RESULTS, out / SUMMARY, *figures]
+    written = [*(out / name for name in FORMATS[args.results]), out / SUMMARY, *figures]
     say("wrote " + ", ".join(str(p) for p in written))
     if summary["final_distance_to_goal"] is not None:
         say(f"final distance to goal {summary['final_distance_to_goal']:.4f} m, tracking error max "

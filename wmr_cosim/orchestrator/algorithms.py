@@ -69,9 +69,10 @@ class LoopState(NamedTuple):
     t0: float
     h: float
     memmove: Callable
-    row: int  # bytes of one result row
+    row: int  # bytes of one result row's outputs
+    stride: int  # bytes from one result row to the next (the table's time column is between)
     src: int  # address of values
-    dst: int  # address of the result array
+    dst: int  # address of row 0's first output in the result table
     check: Callable  # check(k, slave, call, status) for a status other than OK
     stopped: Callable  # whether a stop is requested
 
@@ -84,7 +85,7 @@ class Stopped(Exception):
 
 
 def gauss_seidel(plans, loop, k0, k1):
-    values, t0, h, memmove, row, src, dst, check, stopped = loop
+    values, t0, h, memmove, row, stride, src, dst, check, stopped = loop
     elements = plans.elements
     for k in range(k0, k1):
         t = t0 + k * h
@@ -102,13 +103,13 @@ def gauss_seidel(plans, loop, k0, k1):
             status = get_real(comp, out_vr, n_out, ptr)
             if status:
                 check(k, slave, "fmi2GetReal", status)
-        memmove(dst + (k + 1) * row, src, row)
+        memmove(dst + (k + 1) * stride, src, row)
         if stopped():
             raise Stopped(k + 1)
 
 
 def jacobi(plans, loop, k0, k1):
-    values, t0, h, memmove, row, src, dst, check, stopped = loop
+    values, t0, h, memmove, row, stride, src, dst, check, stopped = loop
     all_inputs, steps, all_outputs = plans.inputs, plans.steps, plans.outputs
     for k in range(k0, k1):
         t = t0 + k * h
@@ -127,7 +128,7 @@ def jacobi(plans, loop, k0, k1):
             status = get_real(comp, vr, n, ptr)
             if status:
                 check(k, slave, "fmi2GetReal", status)
-        memmove(dst + (k + 1) * row, src, row)
+        memmove(dst + (k + 1) * stride, src, row)
         if stopped():
             raise Stopped(k + 1)
 

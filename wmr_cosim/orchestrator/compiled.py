@@ -79,7 +79,7 @@ def loop_library():
             function.restype = ctypes.c_int
             function.argtypes = [ctypes.POINTER(_Element), ctypes.c_long, ctypes.c_int, ctypes.c_double,
                                  ctypes.c_double, ctypes.c_long, ctypes.c_long, ctypes.c_void_p, ctypes.c_long,
-                                 ctypes.c_void_p, ctypes.POINTER(_Failure)]
+                                 ctypes.c_void_p, ctypes.c_long, ctypes.POINTER(_Failure)]
         except (OSError, AttributeError) as e:
             library, problem = None, f"the compiled loop {path} does not load: {e}"
     _LOADED["result"] = (library, problem)
@@ -144,7 +144,7 @@ class CompiledLoop:
 
     ``elements`` holds per element, in stepping order, ``(Inputs, Step, Outputs)`` as
     :class:`.master.Execution` prepares them; ``values`` is the flat ctypes array of outputs and
-    ``data`` the result array (rows of ``len(values)`` doubles).
+    ``data`` the result array (rows of ``len(values)`` doubles, ``data.strides[0]`` bytes apart).
     """
 
     def __init__(self, elements, values, n_values, data, jacobi):
@@ -174,12 +174,14 @@ class CompiledLoop:
         self._values = ctypes.addressof(values)
         self._n_values = n_values
         self._data = data.ctypes.data
+        self._stride = data.strides[0] // data.itemsize
         self._failure = _Failure()
 
     def run(self, k0, k1, t0, h):
         """Steps ``k0 .. k1 - 1``; returns None, or ``(k, slave, call, status)`` of the call that failed."""
         status = self._function(self._array, self._n, self._jacobi, t0, h, k0, k1, self._values, self._n_values,
-                                self._data, ctypes.byref(self._failure))
+                                self._data, self._stride,
+                                ctypes.byref(self._failure))
         if status == 0:
             return None
         f = self._failure

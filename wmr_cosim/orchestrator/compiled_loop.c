@@ -4,7 +4,8 @@
  *
  * Per element: its connected inputs gathered from the flat output array `values` into its input
  * buffer, fmi2SetReal, fmi2DoStep(t_k, h), fmi2GetReal straight into its slice of `values`; after
- * every macro step `values` is copied into row k + 1 of `data`.  Gauss-Seidel does the three per
+ * every macro step `values` is copied into row k + 1 of `data` (rows `stride` doubles apart: the
+ * result table's time column lies between them).  Gauss-Seidel does the three per
  * element in order; Jacobi sets every element's inputs, then steps all, then reads all.
  * t_k = t0 + k h, computed as Python computes it (no fused multiply-add: -ffp-contract=off).
  *
@@ -62,7 +63,8 @@ static int set_inputs(const wmr_element *e, const double *values) {
 
 __attribute__((visibility("default"))) int wmr_loop(const wmr_element *elements, long n_elements, int jacobi,
                                                     double t0, double h, long k0, long k1, const double *values,
-                                                    long n_values, double *data, wmr_failure *failure) {
+                                                    long n_values, double *data, long stride,
+                                                    wmr_failure *failure) {
     size_t row = sizeof(double) * (size_t)n_values;
     for (long k = k0; k < k1; ++k) {
         double t = t0 + (double)k * h;
@@ -82,7 +84,7 @@ __attribute__((visibility("default"))) int wmr_loop(const wmr_element *elements,
                 CHECK(e->get_real(e->component, e->out_vr, e->n_out, e->out), j, 2);
             }
         }
-        memmove(data + (size_t)(k + 1) * (size_t)n_values, values, row);
+        memmove(data + (size_t)(k + 1) * (size_t)stride, values, row);
     }
     return 0;
 }

@@ -45,11 +45,13 @@ POLL_STEPS = 10  # macro steps of the compiled loop between two looks at a stop 
 
 @dataclass
 class RunResult:
-    """What a run produced: times, one column per output, and how it went."""
+    """What a run produced: times, one column per output, and how it went.
 
-    times: np.ndarray
+    ``table`` holds them all, one row per sample: the time, then one column per name in ``columns``
+    (``results.csv`` row for row); ``times`` and ``data`` are views of it, not copies."""
+
+    table: np.ndarray  # shape (samples, 1 + len(columns)), C-ordered
     columns: list  # "<element>.<variable>"
-    data: np.ndarray  # shape (len(times), len(columns))
     parameters: dict  # element -> {parameter: value} after initialization
     models: dict  # element -> FMU model name
     links: list  # (source "element.variable", target "element.variable")
@@ -59,6 +61,15 @@ class RunResult:
     wall_time_s: float
     unconnected: list
     warnings: list
+
+    @property
+    def times(self):
+        return self.table[:, 0]
+
+    @property
+    def data(self):
+        """Shape ``(len(times), len(columns))``."""
+        return self.table[:, 1:]
 
     def signal(self, name):
         return self.data[:, self.columns.index(name)]
@@ -142,8 +153,10 @@ class Execution:
                             f"of results (at most {MAX_RESULT_BYTES / 2**30:.0f} GiB): shorten the run or "
                             "lengthen the step")
         self.values = (ctypes.c_double * max(1, len(self.columns)))()
-        self.data = np.zeros((self.n_steps + 1, len(self.columns)))
-        self.times = self.start_time + self.step_size * np.arange(self.n_steps + 1)
+        # One table for the whole result, time first (results.csv's layout): no copy is made to write it.
+        self.table = np.zeros((self.n_steps + 1, 1 + len(self.columns)))
+        self.table[:, 0] = self.start_time + self.step_size * np.arange(self.n_steps + 1)
+        self.times, self.data = self.table[:, 0], self.table[:, 1:]
 
     # -- setup and initialization -----------------------------------------------------
 
@@ -182,7 +195,8 @@ class Execution:
         row = ctypes.sizeof(ctypes.c_double) * len(self.columns)
         stopped = self.stop.is_set if self.stop is not None else _never
         self._loop_state = LoopState(self.values, self.start_time, self.step_size, ctypes.memmove, row,
-                                     ctypes.addressof(self.values), self.data.ctypes.data, self._check, stopped)
+                                     self.data.strides[0], ctypes.addressof(self.values), self.data.ctypes.data,
+                                     self._check, stopped)
         # The stepping loop: the compiled one where it can be had (orchestrator/compiled.py), else Python's.
         self.loop_kind = loop_choice() if compilable(self._plans.elements) else "python"
         self._compiled = None
@@ -238,7 +252,7 @@ class Execution:
             slave = self.slaves[name]
             self._guard(slave.call, *_state_call(slave, "set"), state)
         self._checked = 0
-        self.data.fill(0.0)
+        self.data[...] = 0.0
         self.wall_time_s = float("nan")
         self.initialize(entered=True)
 
@@ -377,9 +391,8 @@ class Execution:
         """The results so far: all rows, or the first ``rows`` (a run that stopped early)."""
         rows = len(self.times) if rows is None else rows
         return RunResult(
-            times=self.times[:rows],
+            table=self.table[:rows],
             columns=list(self.columns),
-            data=self.data[:rows],
             parameters=getattr(self, "parameters", {}),
             models={e.name: e.model_name for e in self.system.elements},
             links=[(".".join(link.source), ".".join(link.target)) for link in self.system.links],

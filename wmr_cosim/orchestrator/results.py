@@ -2,8 +2,12 @@
 
 ``results.csv`` has a ``time`` column, then one ``<element>.<variable>`` column per
 Real output of every element; row 0 holds the outputs after initialization and the
-last row the stop time.  Values are written with 17 significant digits, so they read
-back bit for bit.
+last row the stop time.  Each value is written in the fewest digits that read back to
+the same double (pyarrow's CSV writer), so the file reads back bit for bit.
+
+``results.npy`` (``run --results npy`` or ``both``) holds the same table as a NumPy
+structured array, one float64 field per column, ``time`` first: ``np.load`` gives what
+fmpy's ``plot_result`` draws and ``pandas.DataFrame`` takes as it is.
 
 The files of a run are written as one set (:func:`wmr_cosim.fileio.file_set`):
 ``results.csv``, the figures, then ``summary.json``, whose ``"files"`` gives the size and
@@ -25,9 +29,12 @@ from ..core.clearance import Target, min_clearance
 from ..fileio import atomic_write, file_digest, file_set, write_json
 
 __all__ = ["tracking_metrics", "clearance_targets", "clearance", "write_results", "write_failure", "read_results_csv", "summary",
-           "inconsistent_files"]
+           "inconsistent_files", "result_array", "FORMATS"]
 
 RESULTS = "results.csv"
+RESULTS_NPY = "results.npy"
+FORMATS = {"csv": (RESULTS,), "npy": (RESULTS_NPY,), "both": (RESULTS, RESULTS_NPY)}  # run --results
+CSV_ROWS = 8192  # rows formatted at a time: the text of one block, not of the whole table, is held
 SUMMARY = "summary.json"
 FAILURE = "failure.json"
 PARTIAL = "results.partial.csv"
@@ -114,19 +121,54 @@ def summary(result, source, in_process=False):
     }
 
 
+def _names(result):
+    return ["time"] + list(result.columns)
+
+
 def _write_csv(path, result):
-    table = np.column_stack([result.times, result.data])
-    with atomic_write(path, "w", encoding="utf-8", newline="\n") as f:
-        f.write(",".join(["time"] + result.columns) + "\n")
-        np.savetxt(f, table, delimiter=",", fmt="%.17g")
+    """The header, then the result table a block of rows at a time (no copy of the whole table)."""
+    import pyarrow as pa
+    import pyarrow.csv as pa_csv
+
+    names, table = _names(result), result.table
+    options = pa_csv.WriteOptions(include_header=False, quoting_style="none")
+    with atomic_write(path, "wb") as f:
+        f.write((",".join(names) + "\n").encode("utf-8"))
+        writer = None
+        for first in range(0, len(table), CSV_ROWS):
+            block = np.ascontiguousarray(table[first:first + CSV_ROWS].T)  # a column is a row here
+            batch = pa.record_batch([pa.array(column) for column in block], names=names)
+            if writer is None:
+                writer = pa_csv.CSVWriter(f, batch.schema, write_options=options)
+            writer.write_batch(batch)
+        if writer is not None:
+            writer.close()
 
 
-def write_results(result, out_dir, source, in_process=False, more=None, checkpoint=None):
-    """Write ``results.csv``, what ``more()`` writes (the figures) and ``summary.json`` into ``out_dir`` as one
-    set; remove a stale failure report first.  ``checkpoint()`` is called after each file (see
-    :func:`wmr_cosim.fileio.file_set`).  Returns the content of ``summary.json``."""
-    with file_set(out_dir, remove=(FAILURE, PARTIAL), checkpoint=checkpoint) as files:
-        _write_csv(out_dir / RESULTS, result)
+def result_array(result):
+    """The result table as a structured array (a view, no copy): a float64 field per column, ``time`` first."""
+    table = np.ascontiguousarray(result.table)
+    return table.view(np.dtype([(name, "<f8") for name in _names(result)])).reshape(len(table))
+
+
+def _write_npy(path, result):
+    with atomic_write(path, "wb") as f:
+        np.save(f, result_array(result), allow_pickle=False)
+
+
+_WRITERS = {RESULTS: _write_csv, RESULTS_NPY: _write_npy}
+
+
+def write_results(result, out_dir, source, in_process=False, more=None, checkpoint=None, results="csv"):
+    """Write the results (``results.csv``, ``results.npy`` or both: ``results`` is a key of :data:`FORMATS`),
+    what ``more()`` writes (the figures) and ``summary.json`` into ``out_dir`` as one set; remove a stale
+    failure report, and a results file of the other format, first.  ``checkpoint()`` is called after each
+    file (see :func:`wmr_cosim.fileio.file_set`).  Returns the content of ``summary.json``."""
+    names = FORMATS[results]
+    stale = tuple(n for n in _WRITERS if n not in names)
+    with file_set(out_dir, remove=(FAILURE, PARTIAL, *stale), checkpoint=checkpoint) as files:
+        for name in names:
+            _WRITERS[name](out_dir / name, result)
         if more is not None:
             more()
         data = summary(result, source, in_process)

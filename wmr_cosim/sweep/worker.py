@@ -126,8 +126,7 @@ def _one_line(error):
 
 def _copy(result):
     result = copy.copy(result)
-    result.times = result.times.copy()
-    result.data = result.data.copy()
+    result.table = result.table.copy()
     return result
 
 
