@@ -158,3 +158,22 @@ def test_run_refuses_an_unknown_results_format(tmp_path, capsys):
         main(["run", "--out", str(tmp_path), "--results", "hdf5"])
     assert e.value.code == 2
     assert "--results: invalid choice: 'hdf5'" in capsys.readouterr().err
+
+
+def test_writing_the_results_imports_no_library_a_run_without_figures_does_not_need(tmp_path):
+    """pyarrow's pa.array imports pandas (0.26 s) to look for its types; the writer goes around it."""
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np\n"
+            "from pathlib import Path\n"
+            "from wmr_cosim.orchestrator.master import RunResult\n"
+            "from wmr_cosim.orchestrator.results import write_results\n"
+            "r = RunResult(table=np.ones((50, 3)), columns=['a.x', 'a.y'], parameters={}, models={}, links=[],\n"
+            "              algorithm='gauss-seidel', order=[], step_size=0.1, wall_time_s=0.0, unconnected=[],\n"
+            "              warnings=[])\n"
+            f"write_results(r, Path({str(tmp_path)!r}), 'x.ssp', results='both')\n"
+            "print(sorted(m for m in ('pandas', 'matplotlib', 'scipy', 'control') if m in sys.modules))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+    assert (tmp_path / RESULTS).is_file() and (tmp_path / RESULTS_NPY).is_file()

@@ -137,7 +137,10 @@ def _write_csv(path, result):
         writer = None
         for first in range(0, len(table), CSV_ROWS):
             block = np.ascontiguousarray(table[first:first + CSV_ROWS].T)  # a column is a row here
-            batch = pa.record_batch([pa.array(column) for column in block], names=names)
+            # Arrays over the block's memory (pa.array would import pandas, 0.26 s, to look for its types).
+            batch = pa.RecordBatch.from_arrays(
+                [pa.Array.from_buffers(pa.float64(), len(column), [None, pa.py_buffer(column)]) for column in block],
+                names=names)
             if writer is None:
                 writer = pa_csv.CSVWriter(f, batch.schema, write_options=options)
             writer.write_batch(batch)
