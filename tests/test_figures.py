@@ -204,3 +204,28 @@ def test_no_plant_no_trajectory_or_control_figures(result):
     models = {e: ("other" if m == "wmr_plant" else m) for e, m in result.models.items()}
     assert list(draw_figures(replace(result, models=models))) == ["fig7"]
 
+
+
+@pytest.mark.parametrize("scale", [1e-7, 0.0075, 1.0, 999.0, 12_345.0, 1e6])
+def test_every_text_of_a_control_figure_lies_inside_it(result, scale):
+    """The figures versus time have fixed margins: their tick labels, axis labels and the power of ten
+    above the axis must fit in them for any size of signal (a label cut at the edge fails here)."""
+    from dataclasses import replace
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from wmr_cosim.figures.run import figure_control
+
+    table = result.table.copy()
+    column = 1 + result.columns.index("pifc_v.u")
+    table[:, column] = -scale * np.sin(np.linspace(0.0, 7.0, len(table)))  # negative labels are widest
+    fig = figure_control(replace(result, table=table), "pifc_v.u", 9, "u1")
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.draw(renderer)
+    ax = the_axes(fig)
+    texts = [ax.yaxis.label, ax.xaxis.label, ax.title, ax.yaxis.get_offset_text(),
+             *(t for t in ax.get_yticklabels() + ax.get_xticklabels() if t.get_visible() and t.get_text())]
+    width, height = fig.bbox.width, fig.bbox.height
+    for text in texts:
+        box = text.get_window_extent(renderer)
+        assert box.x0 >= 0 and box.y0 >= 0 and box.x1 <= width and box.y1 <= height, (text.get_text(), box)

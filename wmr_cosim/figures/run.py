@@ -31,6 +31,10 @@ FIGURES = {
     "clearance": "clearance.png",
 }
 ANIMATION = "animation.gif"
+# Fixed margins (fractions of the figure) of the 7.2 x 3.6 in figures versus time, for tick labels of
+# up to five characters (larger and smaller values get a power of ten above the axis): what
+# tight_layout finds for them, without measuring every text first (a fifth of the time of all four figures).
+_WIDE_MARGINS = dict(left=0.12, right=0.97, bottom=0.16, top=0.9)
 TIME_MARK = 100.0  # s between the time marks of the trajectory among the people
 
 
@@ -112,8 +116,9 @@ def figure_control(result, column, number, label, path=None):
     ax.plot(result.times, result.signal(column), drawstyle="steps-pre", lw=1.0, color="b", label=column)
     ax.set(xlabel="t [s]", ylabel=f"{label} [-]", xlim=(result.times[0], result.times[-1]),
            title=f"Fig. {number}: control signal {label} versus time")
+    ax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3))  # short tick labels: the margins fit them
     ax.grid(True, lw=0.4, alpha=0.6)
-    fig.tight_layout()
+    fig.subplots_adjust(**_WIDE_MARGINS)
     return _save(fig, path)
 
 
@@ -165,7 +170,7 @@ def figure_clearance(result, plant_name, path=None):
            ylim=(0.0, min(10.0, float(np.max(nearest)) * 1.2 + 0.5)), title="Clearance versus time")
     ax.grid(True, lw=0.4, alpha=0.6)
     ax.legend(fontsize=7, ncol=2, loc="upper right")
-    fig.tight_layout()
+    fig.subplots_adjust(**_WIDE_MARGINS)
     return _save(fig, path)
 
 
