@@ -89,3 +89,23 @@ def test_errors_reach_a_host_that_did_not_turn_logging_on(fmu_dir, host):
     s.enterInitializationMode()
     s.exitInitializationMode()
     refused(host, s.setReal, [s.vr["k_p1"]], [2.0], message="parameter k_p1 is fixed")
+
+
+def test_lists_of_value_references_a_host_alternates_each_reach_their_own_variables(fmu_dir, host):
+    """The slaves keep the last list of value references and its accessor beside their cache: a
+    host that alternates lists (other variables, another order, one of them) gets each its own."""
+    s = host.instantiate(fmu_path(fmu_dir, "pifc"), "C")
+    vr = s.vr
+    for k in range(5):
+        s.setReal([vr["r"], vr["y"]], [0.02, 0.001 * k])
+        assert s.getReal([vr["r"], vr["y"]]) == [0.02, 0.001 * k]
+        s.setReal([vr["y"]], [0.002 * k])
+        assert s.getReal([vr["y"], vr["r"]]) == [0.002 * k, 0.02]
+        assert s.getReal([vr["r"], vr["y"]]) == [0.02, 0.002 * k]
+        s.doStep(k * 0.1, 0.1)
+        u, e, r_f = s.getReal([vr["u"], vr["e"], vr["r_f"]])
+        assert s.getReal([vr["e"], vr["u"]]) == [e, u]
+        assert s.getReal([vr["e"]]) == [e]
+        assert e == r_f - 0.002 * k  # the error the controller sees: filtered reference minus y
+    refused(host, s.setReal, [vr["beta"]], [5.0],
+            message="fmi2SetReal: parameter beta is fixed: it cannot change after initialization")

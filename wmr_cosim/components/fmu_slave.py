@@ -86,8 +86,7 @@ class SlaveBehaviour:
         if self.resources and sys.path[:1] == [self.resources] and self.resources in sys.path[1:]:
             del sys.path[0]
         self._specs = {}
-        self._get_real = {}
-        self._set_real = {}
+        self._forget_accessors()
         inputs = []
         for spec in self.VARIABLES:
             self._specs[spec.name] = spec
@@ -157,55 +156,81 @@ class SlaveBehaviour:
             self.refused = True  # an error status; still in initialization mode
             return
         self.initialized = True
-        self._get_real.clear()
-        self._set_real.clear()  # parameters become read-only
+        self._forget_accessors()  # parameters become read-only
 
     def do_step(self, current_time, step_size):
         try:
             inputs = self._input_values(self)
             # A sum is finite when every term is (the sum of large finite terms may overflow: look closer).
             if not math.isfinite(sum(inputs)):
-                bad = [n for n in self._input_names if not math.isfinite(getattr(self, n))]
-                if bad:
-                    raise StepRefused(
-                        f"input {bad[0]} = {getattr(self, bad[0])!r} at t = {current_time:g} s is not finite"
-                    )
+                self._refuse_non_finite(current_time)
             self.step(current_time, step_size, inputs)
-        except (StepRefused, WmrError) as e:
-            self._report(e)
-            if isinstance(e, StepRefused) or self._behind_loader or self.STEP_HAS_STATUS:
-                return False  # an error status, the instance stays usable
-            raise
         except Exception as e:
-            self._report(e)
-            raise
+            return self._step_failed(e)
         return True
+
+    def _refuse_non_finite(self, current_time):
+        bad = [n for n in self._input_names if not math.isfinite(getattr(self, n))]
+        if bad:
+            raise StepRefused(f"input {bad[0]} = {getattr(self, bad[0])!r} at t = {current_time:g} s is not finite")
+
+    def _step_failed(self, error):
+        """A step that raised ``error``: logged; False (an error status) where the instance stays usable."""
+        self._report(error)
+        if isinstance(error, StepRefused) or (isinstance(error, WmrError)
+                                              and (self._behind_loader or self.STEP_HAS_STATUS)):
+            return False
+        raise error
 
     # One cache per call kind, keyed by the value references: one lookup per FMI call.
 
+    # These two run for every element at every macro step, with the same list of value references
+    # each time: the last list and its accessor are kept beside the cache and tried first (a list
+    # comparison, no tuple made and hashed); the accessor of outputs is the bare attrgetter, that
+    # of inputs the tuple of their names.
+
     def get_reals(self, vrs):
+        if vrs == self._last_get[0]:
+            return list(self._last_get[1](self))
         key = tuple(vrs)
         accessor = self._get_real.get(key)
         if accessor is None:
             accessor = self._get_real[key] = self._make_accessor("get", "Real", key)
-        return accessor()
+        self._last_get = (list(vrs), accessor)
+        return list(accessor(self))
 
     def set_reals(self, vrs, values):
+        if vrs == self._last_set[0]:
+            self.__dict__.update(zip(self._last_set[1], values))
+            return
         key = tuple(vrs)
         accessor = self._set_real.get(key)
         if accessor is None:
             accessor = self._set_real[key] = self._make_accessor("set", "Real", key)
-        accessor(values)
+        if type(accessor) is tuple:  # inputs: their names
+            self._last_set = (list(vrs), accessor)
+            self.__dict__.update(zip(accessor, values))
+        else:
+            accessor(values)
+
+    def _forget_accessors(self):
+        """Drop the accessors made so far (what may be set changes with initialization)."""
+        self._get_real, self._set_real = {}, {}
+        self._last_get = self._last_set = (None, None)
 
     def get_integers(self, vrs):
         if vrs == [REFUSAL_VR]:
             code = (1 if self.refused else 0) | (2 if self.initialized else 0)
             self.refused = False
             return [code]
-        return self._make_accessor("get", "Integer", tuple(vrs))()
+        return list(self._make_accessor("get", "Integer", tuple(vrs))(self))
 
     def set_integers(self, vrs, values):
-        self._make_accessor("set", "Integer", tuple(vrs))(values)
+        accessor = self._make_accessor("set", "Integer", tuple(vrs))
+        if type(accessor) is tuple:
+            self.__dict__.update(zip(accessor, values))
+        else:
+            accessor(values)
 
     # -- internals ----------------------------------------------------------------------
 
@@ -240,28 +265,27 @@ class SlaveBehaviour:
                 raise TypeError(f"variable {spec.name} (valueReference {vr}) is {self.TYPE_NAMES[spec.type]}, "
                                 f"not {self.TYPE_NAMES[type_name]}")
             specs.append((spec, var))
+        # A getter: slave -> the values (a sequence); a setter: the names of inputs (a tuple), or values -> None.
         if kind == "get":
             if any(s.causality == "calculatedParameter" for s, _ in specs):
                 getters = [v.getter for _, v in specs]
-                return lambda: [g() for g in getters]
+                return lambda slave: [g() for g in getters]
             names = [s.name for s, _ in specs]
             if len(names) == 1:
                 fetch_one = operator.attrgetter(names[0])
-                return lambda: [fetch_one(self)]
-            fetch = operator.attrgetter(*names)
-            return lambda: list(fetch(self))
+                return lambda slave: (fetch_one(slave),)
+            return operator.attrgetter(*names)
         for spec, _ in specs:
             if spec.causality not in ("input", "parameter"):
                 raise ValueError(f"{spec.name} is a {spec.causality}: it cannot be set")
             if spec.causality == "parameter" and self.initialized:
                 raise ValueError(f"parameter {spec.name} is fixed: it cannot change after initialization")
         names = tuple(s.name for s, _ in specs)
-        state = self.__dict__
         if all(s.causality == "input" for s, _ in specs):
-            return lambda values: state.update(zip(names, values))
+            return names
 
         def set_parameters(values):
-            state.update(zip(names, values))
+            self.__dict__.update(zip(names, values))
             self.parameters_changed()
 
         return set_parameters
@@ -370,8 +394,7 @@ class SlaveBehaviour:
                 attributes.update(zip(layout.names, values))  # over the initial outputs initialize() shows
             self.restore_core_state(state.core)
         if state.initialized != self.initialized:
-            self._get_real.clear()
-            self._set_real.clear()  # parameters writable again, or no longer
+            self._forget_accessors()  # parameters writable again, or no longer
         self.initialized = state.initialized
 
 
@@ -409,6 +432,26 @@ class ComponentBehaviour(SlaveBehaviour):
         unused = set(block.unused_inputs(values))  # a suffix of the inputs (Block.unused_inputs)
         self.read_inputs([name for name in self.COMPONENT.inputs if name not in unused])
         self.__dict__.update(zip(self._OUTPUTS, self.block.outputs()))
+        # What Block.step calls for a step of exactly h (a sampled block) or any step (a continuous
+        # one), called here without it: do_step runs for every element at every macro step.
+        self._h = self.block.sampling_period
+        self._sample = self.block.sample
+        self._advance = self.block.advance if self._h is None else self.block.step
+
+    def do_step(self, current_time, step_size):
+        # SlaveBehaviour.do_step with the step inlined (the same checks, the same calls)
+        try:
+            inputs = self._input_values(self)
+            if not math.isfinite(sum(inputs)):
+                self._refuse_non_finite(current_time)
+            if step_size == self._h:
+                outputs = self._sample(current_time, inputs)
+            else:
+                outputs = self._advance(current_time, step_size, inputs)
+            self.__dict__.update(zip(self._OUTPUTS, outputs))
+        except Exception as e:
+            return self._step_failed(e)
+        return True
 
     def step(self, current_time, step_size, inputs):
         self.__dict__.update(zip(self._OUTPUTS, self.block.step(current_time, step_size, inputs)))
