@@ -8,10 +8,13 @@ import math
 
 import pytest
 from fmpy.fmi1 import FMICallException
+from hypothesis import given
+from hypothesis import strategies as st
 
 from conftest import get, set_
 from wmr_cosim.components.build import fmu_path
 from wmr_cosim.components.fmi2 import REFUSAL_VR
+from wmr_cosim.components.fmu_slave import assigner
 
 FMI_ERROR = 3
 
@@ -109,3 +112,17 @@ def test_lists_of_value_references_a_host_alternates_each_reach_their_own_variab
         assert e == r_f - 0.002 * k  # the error the controller sees: filtered reference minus y
     refused(host, s.setReal, [vr["beta"]], [5.0],
             message="fmi2SetReal: parameter beta is fixed: it cannot change after initialization")
+
+
+@given(st.lists(st.text(min_size=1, max_size=12), unique=True, max_size=8))
+def test_the_slaves_assigner_sets_what_dict_update_of_zip_sets(names):
+    """fmu_slave.assigner makes ``d[n0], d[n1], ... = values`` from the names' repr: any name is a key."""
+    names = tuple(names)
+    values = [float(i) + 0.5 for i in range(len(names))]
+    d, expected = {"other": 1.0}, {"other": 1.0}
+    assigner(names)(d, values)
+    expected.update(zip(names, values))
+    assert d == expected
+    if names:
+        with pytest.raises(ValueError):
+            assigner(names)(d, values + [0.0])  # one value too many is a bug of the caller, never dropped

@@ -26,6 +26,7 @@ All state lives on the instance: one process may hold several instances of one F
 No FMI library is imported here; the module travels inside every FMU.
 """
 
+import functools
 import hashlib
 import json
 import math
@@ -201,17 +202,15 @@ class SlaveBehaviour:
 
     def set_reals(self, vrs, values):
         if vrs == self._last_set[0]:
-            self.__dict__.update(zip(self._last_set[1], values))
+            self._last_set[1](values)
             return
         key = tuple(vrs)
         accessor = self._set_real.get(key)
         if accessor is None:
             accessor = self._set_real[key] = self._make_accessor("set", "Real", key)
-        if type(accessor) is tuple:  # inputs: their names
+        if type(accessor) is functools.partial:  # inputs only (an assigner): valid in every mode
             self._last_set = (list(vrs), accessor)
-            self.__dict__.update(zip(accessor, values))
-        else:
-            accessor(values)
+        accessor(values)
 
     def _forget_accessors(self):
         """Drop the accessors made so far (what may be set changes with initialization)."""
@@ -226,11 +225,7 @@ class SlaveBehaviour:
         return list(self._make_accessor("get", "Integer", tuple(vrs))(self))
 
     def set_integers(self, vrs, values):
-        accessor = self._make_accessor("set", "Integer", tuple(vrs))
-        if type(accessor) is tuple:
-            self.__dict__.update(zip(accessor, values))
-        else:
-            accessor(values)
+        self._make_accessor("set", "Integer", tuple(vrs))(values)
 
     # -- internals ----------------------------------------------------------------------
 
@@ -265,7 +260,7 @@ class SlaveBehaviour:
                 raise TypeError(f"variable {spec.name} (valueReference {vr}) is {self.TYPE_NAMES[spec.type]}, "
                                 f"not {self.TYPE_NAMES[type_name]}")
             specs.append((spec, var))
-        # A getter: slave -> the values (a sequence); a setter: the names of inputs (a tuple), or values -> None.
+        # A getter: slave -> the values (a sequence); a setter: values -> None.
         if kind == "get":
             if any(s.causality == "calculatedParameter" for s, _ in specs):
                 getters = [v.getter for _, v in specs]
@@ -282,7 +277,7 @@ class SlaveBehaviour:
                 raise ValueError(f"parameter {spec.name} is fixed: it cannot change after initialization")
         names = tuple(s.name for s, _ in specs)
         if all(s.causality == "input" for s, _ in specs):
-            return names
+            return functools.partial(assigner(names), self.__dict__)
 
         def set_parameters(values):
             self.__dict__.update(zip(names, values))
@@ -437,6 +432,7 @@ class ComponentBehaviour(SlaveBehaviour):
         self._h = self.block.sampling_period
         self._sample = self.block.sample
         self._advance = self.block.advance if self._h is None else self.block.step
+        self._show_outputs = functools.partial(assigner(self._OUTPUTS), self.__dict__)
 
     def do_step(self, current_time, step_size):
         # SlaveBehaviour.do_step with the step inlined (the same checks, the same calls)
@@ -448,7 +444,7 @@ class ComponentBehaviour(SlaveBehaviour):
                 outputs = self._sample(current_time, inputs)
             else:
                 outputs = self._advance(current_time, step_size, inputs)
-            self.__dict__.update(zip(self._OUTPUTS, outputs))
+            self._show_outputs(outputs)
         except Exception as e:
             return self._step_failed(e)
         return True
@@ -462,6 +458,29 @@ class ComponentBehaviour(SlaveBehaviour):
     def restore_core_state(self, state):
         self.block.set_state(state)
 
+
+
+_ASSIGNERS = {}
+
+
+def assigner(names):
+    """``assign(d, values)``: ``d[names[0]], d[names[1]], ... = values`` as one statement.
+
+    The slaves set their inputs and outputs with it, for every element at every macro step:
+    ``d.update(zip(names, values))`` takes five times as long.  ``values`` must have exactly
+    ``len(names)`` items.  Made once per tuple of names (the way namedtuple makes its methods).
+    """
+    assign = _ASSIGNERS.get(names)
+    if assign is None:
+        if not names:
+            def assign(d, values):
+                pass
+        else:
+            namespace = {}
+            exec(f"def assign(d, values):\n    {''.join(f'd[{n!r}], ' for n in names)}= values\n", namespace)
+            assign = namespace["assign"]
+        _ASSIGNERS[names] = assign
+    return assign
 
 
 class _StateLayout:
