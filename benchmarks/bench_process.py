@@ -93,6 +93,38 @@ def _time(command, env, cwd):
     return elapsed
 
 
+def measure(folder, rounds):
+    """Build the paper case into ``folder`` if needed, warm the caches, then time ``rounds`` rounds of every
+    command: ``{name: {"median_s", "min_s"}}``."""
+    from wmr_cosim.components.build import build_all
+    from wmr_cosim.ssp.paper_case import write_paper_case
+
+    folder = Path(folder)
+    build_all(folder)
+    ssp = write_paper_case(folder).path
+    commands = _commands(ssp, folder / "run", folder)
+    for name, (command, env) in commands.items():  # warm the cache and the disk once
+        _time(command, env, folder)
+    samples = {name: [] for name in commands}
+    for _ in range(rounds):
+        for name, (command, env) in commands.items():
+            samples[name].append(_time(command, env, folder))
+    return {name: {"median_s": statistics.median(s), "min_s": min(s)} for name, s in samples.items()}
+
+
+def print_table(figures, rounds, indent="  "):
+    print(f"{indent}whole process, paper case, median (min) of {rounds} rounds, s")
+    for name, f in figures.items():
+        print(f"{indent}  {name:24s} {f['median_s']:6.3f} ({f['min_s']:.3f})")
+    floor = figures["import numpy, fmpy"]["median_s"]
+    fixed = figures["run --no-plots, 0.1 s"]["median_s"]
+    print(f"{indent}  fixed cost of a run beyond the imports of numpy and fmpy: {fixed - floor:.3f} s")
+    for peer in ("libcosim", "ecos"):
+        if peer in figures:
+            ratio = figures["run --no-plots"]["median_s"] / figures[peer]["median_s"]
+            print(f"{indent}  run --no-plots / {peer}: {ratio:.2f}")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
@@ -100,32 +132,11 @@ def main(argv=None):
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     folder = args.out or Path(tempfile.mkdtemp(prefix="wmr_process_"))
-    from wmr_cosim.components.build import build_all
-    from wmr_cosim.ssp.paper_case import write_paper_case
-
-    build_all(folder)
-    ssp = write_paper_case(folder).path
-    commands = _commands(ssp, folder / "run", folder)
-    for name, (command, env) in commands.items():  # warm the cache and the disk once
-        _time(command, env, folder)
-    samples = {name: [] for name in commands}
-    for _ in range(args.repeat):
-        for name, (command, env) in commands.items():
-            samples[name].append(_time(command, env, folder))
-    figures = {name: {"median_s": statistics.median(s), "min_s": min(s)} for name, s in samples.items()}
+    figures = measure(folder, args.repeat)
     if args.json:
         print(json.dumps({"repeat": args.repeat, "seconds": figures}, indent=2))
         return 0
-    print(f"whole process, paper case, median (min) of {args.repeat} rounds, s")
-    for name, f in figures.items():
-        print(f"  {name:24s} {f['median_s']:6.3f} ({f['min_s']:.3f})")
-    floor = figures["import numpy, fmpy"]["median_s"]
-    fixed = figures["run --no-plots, 0.1 s"]["median_s"]
-    print(f"  fixed cost of a run beyond the imports of numpy and fmpy: {fixed - floor:.3f} s")
-    if "libcosim" in figures:
-        print(f"  run --no-plots / libcosim: {figures['run --no-plots']['median_s'] / figures['libcosim']['median_s']:.2f}")
-    if "ecos" in figures:
-        print(f"  run --no-plots / ecos:     {figures['run --no-plots']['median_s'] / figures['ecos']['median_s']:.2f}")
+    print_table(figures, args.repeat, indent="")
     return 0
 
 
