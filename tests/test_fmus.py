@@ -259,6 +259,33 @@ def test_build_skips_what_is_up_to_date(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["wmr_disturbance.fmu"]  # no partial files left
 
 
+def test_a_build_of_the_same_sources_is_the_same_fmu_identity_and_compiles_no_loader(tmp_path, monkeypatch):
+    """The GUID is a UUID 5 of the build's fingerprint, so a second build elsewhere finds its loader in the
+    user's cache; another build of other content gets another GUID."""
+    import uuid
+
+    from wmr_cosim.components import loader
+
+    if loader.loader_plan().problem is not None:
+        pytest.skip(f"no loader is built here: {loader.loader_plan().problem}")
+    monkeypatch.setenv("WMR_COSIM_CACHE", str(tmp_path / "cache"))
+    first = build_fmu("disturbance", tmp_path / "a").path
+    compiled = list((tmp_path / "cache" / "loaders").glob("*.so"))
+    assert len(compiled) == 1
+    calls = []
+    real_run = loader.subprocess.run
+    monkeypatch.setattr(loader.subprocess, "run", lambda *a, **k: calls.append(a) or real_run(*a, **k))
+    second = build_fmu("disturbance", tmp_path / "b").path
+    assert calls == []  # the cached loader, no compiler
+    guid = read_model_description(str(first)).guid
+    assert read_model_description(str(second)).guid == guid and uuid.UUID(guid).version == 5
+    with zipfile.ZipFile(first) as a, zipfile.ZipFile(second) as b:
+        binary = "binaries/linux64/wmr_disturbance.so"
+        assert a.read(binary) == b.read(binary) == compiled[0].read_bytes()
+    assert read_model_description(str(build_fmu("plant", tmp_path / "a").path)).guid != guid
+    assert validate_fmu(str(second)) == []
+
+
 def test_large_finite_inputs_are_not_mistaken_for_non_finite(fmu_dir, host):
     s = host.instantiate(fmu_path(fmu_dir, "pifc"), "C-1")
     set_(s, r=1.5e308, y=-1.5e308)  # finite, though their difference is not

@@ -2,8 +2,8 @@
 
 FMI 2.0 (section 2.1.5) has the host pass the ``guid`` of modelDescription.xml to
 ``fmi2Instantiate``, which "must be identical to the one stored inside the fmi2Instantiate
-function" and "cannot be null".  pythonfmu's library ignores it (and pythonfmu makes a new
-GUID at every build), so the builder records the model description's GUID in the FMU's
+function" and "cannot be null".  pythonfmu's library ignores it (and pythonfmu draws a new
+GUID at every build, which the builder replaces with one named by the content), so the builder records the model description's GUID in the FMU's
 build record and compiles it into the loader, which refuses any other one, NULL and "" too.
 The orchestrator compares the two before anything runs.
 """

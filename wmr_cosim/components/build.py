@@ -42,6 +42,7 @@ import json
 import shutil
 import sys
 import tempfile
+import uuid
 import xml.etree.ElementTree as ET
 import zipfile
 from dataclasses import dataclass
@@ -294,7 +295,11 @@ def build_fmu(name, out_dir, force=False, fmi=2):
             root = ET.fromstring(z.read("modelDescription.xml"))
         guid = root.get("guid" if fmi == 2 else "instantiationToken")
         if plan.problem is None:
-            partial = _install_loader(partial, plan, tmp, guid, fmi)
+            # pythonfmu draws a new GUID at every build; the loader's copy takes one named by the content
+            # (a UUID 5 of the fingerprint): a build of the same sources anywhere gives the same FMU
+            # identity, and its loader is the one compiled before (loader.compile_loader's cache).
+            built_guid, guid = guid, str(uuid.uuid5(uuid.NAMESPACE_URL, f"wmr-cosim:{target.name}:{fingerprint}"))
+            partial = _install_loader(partial, plan, tmp, guid, fmi, replaces=built_guid)
         with zipfile.ZipFile(partial, "a") as z:
             z.writestr(FINGERPRINT_MEMBER, json.dumps({"fingerprint": fingerprint, "guid": guid}) + "\n")
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -351,8 +356,9 @@ _LAZY_INITS = {  # member -> (as shipped, its replacement)
 _TABLE_TYPES = {"Float64": "Real", "Int32": "Integer"}  # FMI 3.0 element -> the declaration's type
 
 
-def _install_loader(fmu, plan, tmp, guid, fmi=2):
-    """A copy of ``fmu`` whose linux64 binary is the loader (checking ``guid``), pythonfmu's library beside it."""
+def _install_loader(fmu, plan, tmp, guid, fmi=2, replaces=None):
+    """A copy of ``fmu`` whose linux64 binary is the loader (checking ``guid``), pythonfmu's library beside it;
+    in its model description ``guid`` replaces the GUID ``replaces`` (FMI 3.0: the instantiation token)."""
     with zipfile.ZipFile(fmu) as z:
         root = ET.fromstring(z.read("modelDescription.xml"))
         identifier = root.find("CoSimulation").get("modelIdentifier")
@@ -376,6 +382,11 @@ def _install_loader(fmu, plan, tmp, guid, fmi=2):
                     out.writestr(f"{folder}/{loader.real_library_name(identifier)}", data)
                     out.write(compiled, binary)
                 else:
+                    if info.filename == "modelDescription.xml" and replaces is not None:
+                        attribute = "guid" if fmi == 2 else "instantiationToken"
+                        data = data.replace(f'{attribute}="{replaces}"'.encode(), f'{attribute}="{guid}"'.encode())
+                        if ET.fromstring(data).get(attribute) != guid:
+                            raise RuntimeError(f"{fmu.name}: the model description's {attribute} was not replaced")
                     shipped, lazy = _LAZY_INITS.get(info.filename, (None, None))
                     if shipped is not None and data.decode() == shipped:
                         data = lazy.encode()

@@ -129,25 +129,49 @@ def fmi_headers():
     return Path(fmpy.__file__).resolve().parent / "c-code"
 
 
+_FLAGS = ("-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-format-truncation",
+          "-Wno-unused-parameter", "-fvisibility=hidden", "-Wl,-z,nodelete")
+
+
 def compile_loader(model_identifier, variables, out_path, plan, work_dir, guid):
     """Compile the loader of one FMU into ``out_path``.
 
     ``variables`` holds ``(valueReference, name, type, causality)`` of every model variable;
     ``guid`` is the ``guid`` of its model description, the only one ``fmi2Instantiate`` accepts.
+    A loader compiled before from the same sources, table and compiler is taken from the user's
+    cache (``loaders/``, named by their digest) instead: a build of unchanged FMUs in another folder,
+    or by another process, costs no compiler run (a quarter of a second per FMU).
     Raises :class:`RuntimeError` with the compiler's message when compiling fails.
     """
+    import hashlib
+
+    from ...cache import cache_dir, prune
+
     work_dir = Path(work_dir)
     table = work_dir / "wmr_table.h"
     if not guid or any(ord(c) < 0x20 or ord(c) > 0x7E for c in guid):
         raise ValueError(f"{model_identifier}: the GUID {guid!r} is not printable ASCII")
-    table.write_text(_table(model_identifier, variables, plan, guid))
-    command = [
-        plan.compiler, "-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-format-truncation",
-        "-Wno-unused-parameter",
-        "-fvisibility=hidden", "-Wl,-z,nodelete", f"-I{fmi_headers()}", f"-I{work_dir}",
-        '-DWMR_TABLE="wmr_table.h"', "-o", str(out_path), str(plan.source), "-ldl", "-lpthread", "-lm",
-    ]
+    text = _table(model_identifier, variables, plan, guid)
+    headers = sorted(fmi_headers().glob("*.h"))
+    digest = hashlib.sha256("\0".join([plan.fingerprint(), text, *_FLAGS]).encode()
+                            + b"".join(h.read_bytes() for h in headers)).hexdigest()[:32]
+    cached = cache_dir("loaders", f"{digest}.so")
+    if cached.is_file():
+        shutil.copyfile(cached, out_path)
+        os.utime(cached)  # used: kept by prune
+        return out_path
+    table.write_text(text)
+    command = [plan.compiler, *_FLAGS, f"-I{fmi_headers()}", f"-I{work_dir}", '-DWMR_TABLE="wmr_table.h"',
+               "-o", str(out_path), str(plan.source), "-ldl", "-lpthread", "-lm"]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         raise RuntimeError(f"compiling the FMU loader failed: {result.stderr.strip() or result.stdout.strip()}")
+    try:  # written whole under a temporary name, then renamed: processes side by side share the cache
+        cached.parent.mkdir(parents=True, exist_ok=True)
+        partial = cached.with_name(f".{cached.name}.{os.getpid()}.part")
+        shutil.copyfile(out_path, partial)
+        os.replace(partial, cached)
+        prune(cached.parent)
+    except OSError:
+        pass  # no cache: the next build compiles again
     return out_path
