@@ -44,16 +44,9 @@ H = 0.1
 def two_robots(folder):
     """The paper case twice in one SSP (elements ``a_...`` and ``b_...``): ten FMU instances."""
     from wmr_cosim.ssp.paper_case import PAPER_CASE
-    from wmr_cosim.ssp.systems import SystemDeclaration, write_system
+    from wmr_cosim.ssp.systems import replicated, write_system
 
-    elements = {f"{robot}_{name}": spec for robot in "ab" for name, spec in PAPER_CASE.elements.items()}
-    connections = tuple((f"{robot}_{a}", x, f"{robot}_{b}", y) for robot in "ab"
-                        for a, x, b, y in PAPER_CASE.connections)
-    system = SystemDeclaration(ssp_name="two_robots.ssp", name="two_robots", system_name="two_robots",
-                               description="two robots of the paper case in one system", elements=elements,
-                               connections=connections, stop_time=PAPER_CASE.stop_time,
-                               step_size=PAPER_CASE.step_size)
-    return write_system(system, folder).path
+    return write_system(replicated(PAPER_CASE, ("a", "b"), "two_robots.ssp", "two_robots"), folder).path
 
 
 def time_fmpy_simulate_ssp(ssp, steps):

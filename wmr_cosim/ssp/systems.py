@@ -15,7 +15,7 @@ the same structure, with SSP 2.0's version and type names (:mod:`.ssp2`).
 
 import hashlib
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..components.build import FINGERPRINT_MEMBER, BuildResult, fingerprint_in, fmu_path
@@ -28,7 +28,7 @@ from .ssp2 import VERSION as SSP2_VERSION
 from .ssp2 import writers
 from .write import SSD_NAME, write_ssp
 
-__all__ = ["PARAMETER_SET", "SystemDeclaration", "system_structure", "write_system", "ssp_version"]
+__all__ = ["PARAMETER_SET", "SystemDeclaration", "replicated", "system_structure", "write_system", "ssp_version"]
 
 # The name of every element's parameter set: one configuration per archive.
 PARAMETER_SET = "paper_case"
@@ -54,6 +54,19 @@ class SystemDeclaration:
     stop_time: float
     step_size: float
     algorithm: str = "gauss-seidel"
+
+
+def replicated(system, prefixes, ssp_name, name):
+    """``system`` once per prefix in one system: elements ``<prefix>_<element>``, each copy connected as
+    the original and independent of the others (e.g. several robots of the paper case side by side)."""
+    if len(set(prefixes)) != len(prefixes) or not prefixes:
+        raise ValueError(f"the prefixes {prefixes!r} must be distinct, and at least one")
+    elements = {f"{prefix}_{element}": spec for prefix in prefixes for element, spec in system.elements.items()}
+    connections = tuple((f"{prefix}_{a}", x, f"{prefix}_{b}", y) for prefix in prefixes
+                        for a, x, b, y in system.connections)
+    return replace(system, ssp_name=ssp_name, name=name, system_name=name, elements=elements,
+                   connections=connections,
+                   description=f"{system.description}, {len(prefixes)} times ({', '.join(prefixes)})")
 
 
 def _parameter_values(fmu_type, changes):
