@@ -1,0 +1,98 @@
+"""Tests written against mutants of wmr_cosim/design/fig5.py that the unit tests let live (docs/mutation.md):
+the refusals' messages, the edges of what can be resolved, the forms a system may be given in, the grid's ends.
+
+Independent values: closed forms (a first-order lag's step indices), the same system in another form, and
+the bounds the functions document.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from wmr_cosim.core.errors import ParameterError
+from wmr_cosim.design.fig5 import (BETA_DIAGRAM_MAX, GOLDEN_RATIO_SQUARED, beta_grid, performance_indices,
+                                   require_band, require_resolvable, resolvable, smallest_resolvable_beta,
+                                   step_indices)
+
+
+@pytest.mark.parametrize("band", [0.0, 1.0, 1e-7, -0.02])
+def test_a_band_outside_its_range_is_refused_naming_it(band):
+    with pytest.raises(ParameterError) as e:
+        require_band(band)
+    assert str(e.value) == (f"band = {band:g} is not allowed: it must satisfy 1e-06 <= band < 1 (0.02 is +-2 %)"
+                            if band != 1e-7 else
+                            "band = 1e-07 is not allowed: it must satisfy 1e-06 <= band < 1 (0.02 is +-2 %)")
+
+
+@pytest.mark.parametrize("band", [math.nan, math.inf])
+def test_a_band_that_is_no_finite_number_is_refused_naming_it(band):
+    with pytest.raises(ParameterError, match=r"^band = "):
+        require_band(band)
+
+
+@pytest.mark.parametrize("beta, ref_filter", [(1.0, "none"), (0.5, "none"), (2.0, "16"), (GOLDEN_RATIO_SQUARED, "16")])
+def test_below_the_loops_range_nothing_is_resolvable(beta, ref_filter):
+    """(13) is stable only for beta > 1; (16) exists only for beta > phi^2 = 2.618."""
+    assert resolvable(beta, ref_filter) is False
+
+
+@pytest.mark.parametrize("ref_filter, floor", [("none", 1.0), ("16", GOLDEN_RATIO_SQUARED)])
+def test_the_smallest_resolvable_beta_is_the_edge_to_four_decimals(ref_filter, floor):
+    least = smallest_resolvable_beta(ref_filter)
+    assert floor < least < 3.0 and round(least, 4) == least
+    assert resolvable(least, ref_filter) and not resolvable(least - 1e-4, ref_filter)
+
+
+@pytest.mark.parametrize("ref_filter, near", [("none", "closer to 1 the step response"),
+                                              ("16", "closer to 2.618 the step response")])
+def test_an_unresolvable_beta_is_refused_saying_the_smallest_that_is(ref_filter, near):
+    least = smallest_resolvable_beta(ref_filter)
+    beta = least - 1e-3
+    with pytest.raises(ParameterError) as e:
+        require_resolvable(beta, ref_filter, 0.02)
+    text = str(e.value)
+    assert text.startswith(f"beta = {beta:g} is not allowed with band = 0.02 and reference filter ")
+    assert f"it must be >= {least:g}" in text and near in text and "more than 200000 samples" in text
+    with pytest.raises(ParameterError, match=rf"^beta = {beta:g} is not allowed"):
+        performance_indices(beta, ref_filter)
+
+
+def test_the_largest_beta_of_the_diagrams_has_indices():
+    p = performance_indices(BETA_DIAGRAM_MAX)
+    assert p.beta == BETA_DIAGRAM_MAX and 0.0 <= p.overshoot_pct < 43.4  # less overshoot than at beta = 4
+
+
+def test_a_first_order_lag_in_every_form_has_its_closed_form_indices():
+    """y = K (1 - exp(-t / T)): no overshoot; it enters the band for good at t = T ln(1 / band)."""
+    K, T, band = 2.5, 0.7, 0.02
+    expected = T * math.log(1.0 / band)
+    forms = [([K], [T, 1.0]),  # (num, den)
+             ([[-1.0 / T]], [[1.0]], [[K / T]], [[0.0]]),  # (A, B, C, D) as nested lists
+             (np.array([[-1.0 / T]]), np.array([1.0]), np.array([K / T]), np.array(0.0))]  # 1-D and 0-D arrays
+    for form in forms:
+        s = step_indices(form, band)
+        assert s.overshoot_pct == 0.0
+        assert s.final_value == pytest.approx(K, rel=1e-12)
+        assert s.settling_time == pytest.approx(expected, rel=1e-6)
+        assert s.first_settling_time == pytest.approx(expected, rel=1e-6)
+
+
+def test_a_python_control_system_gives_the_indices_of_its_matrices():
+    control = pytest.importorskip("control")
+    sys = control.tf([2.0, 1.0], [1.0, 0.8, 1.0])
+    A, B, C, D = (np.asarray(m) for m in (control.ss(sys).A, control.ss(sys).B, control.ss(sys).C,
+                                         control.ss(sys).D))
+    assert step_indices(sys) == step_indices((A, B, C, D))
+    assert step_indices(sys) == step_indices(([2.0, 1.0], [1.0, 0.8, 1.0]))
+
+
+def test_an_unstable_system_is_refused():
+    with pytest.raises(ParameterError, match="^the system is not stable: its step response does not settle$"):
+        step_indices(([1.0], [1.0, -0.5]))
+
+
+def test_the_grid_holds_its_ends_exactly_and_the_points_asked():
+    grid = beta_grid(beta_min=1.3, beta_max=17.3, points=7)
+    assert len(grid) == 7 and grid[0] == 1.3 and grid[-1] == 17.3
+    np.testing.assert_allclose(np.diff(np.log(grid)), math.log(17.3 / 1.3) / 6, rtol=1e-12)
