@@ -96,3 +96,22 @@ def test_the_grid_holds_its_ends_exactly_and_the_points_asked():
     grid = beta_grid(beta_min=1.3, beta_max=17.3, points=7)
     assert len(grid) == 7 and grid[0] == 1.3 and grid[-1] == 17.3
     np.testing.assert_allclose(np.diff(np.log(grid)), math.log(17.3 / 1.3) / 6, rtol=1e-12)
+
+
+@pytest.mark.parametrize("zeta, wn", [(0.3, 2.0), (0.6, 0.5)])
+def test_a_second_order_loop_has_its_closed_form_overshoot_and_peak_time(zeta, wn):
+    """wn^2 / (s^2 + 2 zeta wn s + wn^2): overshoot 100 exp(-zeta pi / sqrt(1 - zeta^2)) at t = pi / wd."""
+    wd = wn * math.sqrt(1.0 - zeta**2)
+    s = step_indices(([wn**2], [1.0, 2.0 * zeta * wn, wn**2]))
+    assert s.overshoot_pct == pytest.approx(100.0 * math.exp(-zeta * math.pi / math.sqrt(1.0 - zeta**2)), rel=1e-8)
+    assert s.peak_time == pytest.approx(math.pi / wd, rel=1e-6)
+    assert s.peak == pytest.approx(1.0 + s.overshoot_pct / 100.0, rel=1e-10)
+    assert s.first_settling_time < s.settling_time
+
+
+def test_a_response_inside_the_band_from_the_start_has_settled_at_zero():
+    """K (0.99 T s + 1) / (T s + 1): y(0+) = 0.99 K, within 2 % of K from the first instant, rising to K."""
+    K, T = 3.0, 2.0
+    s = step_indices(([0.99 * T * K, K], [T, 1.0]))
+    assert s.settling_time == 0.0 and s.first_settling_time == 0.0 and s.overshoot_pct == 0.0
+    assert s.final_value == pytest.approx(K, rel=1e-12)
