@@ -9,6 +9,7 @@ import io
 import os
 import re
 import stat
+import struct
 import subprocess
 import sys
 import zipfile
@@ -108,6 +109,33 @@ def write_zeros(archive, name, size):
             f.write(bytes(2**22))
 
 
+def declaring(fmu, name, size):
+    """An SSP edit: the FMU ``fmu`` gains a 1 kB member ``name`` whose headers declare ``size`` bytes unpacked.
+
+    What a member of that size shows the unpacker before a byte of it is read: its declared size,
+    which is what is refused.  600 MiB of real zeros would cost seconds to deflate.  A smaller
+    ``size`` makes a member that holds more than it declares."""
+    def ssp_edit(info, data, _):
+        if info.filename != fmu:
+            return info, data
+        patched = bytearray(zip_bytes(data, lambda i, d, archive: (archive.writestr(name, bytes(1024))
+                                                                   if i.filename == "modelDescription.xml" else None)
+                                      or (i, d)))
+        encoded = name.encode()
+        # local header: uncompressed size at 22, name length at 26, name at 30; central directory: 24, 28, 46
+        for signature, size_at, length_at, name_at in ((b"PK\x03\x04", 22, 26, 30), (b"PK\x01\x02", 24, 28, 46)):
+            start = patched.find(signature)
+            while start >= 0:
+                length = struct.unpack_from("<H", patched, start + length_at)[0]
+                if patched[start + name_at:start + name_at + length] == encoded:
+                    struct.pack_into("<I", patched, start + size_at, size)
+                start = patched.find(signature, start + 4)
+        with zipfile.ZipFile(io.BytesIO(bytes(patched))) as z:
+            assert z.getinfo(name).file_size == size
+        return info, bytes(patched)
+    return ssp_edit
+
+
 def adding(name, size, after):
     """An edit that adds ``name`` with ``size`` zero bytes after the member ``after``."""
     def edit(info, data, archive):
@@ -162,9 +190,10 @@ MiB = 2**20
 
 # (id, edit of the SSP, extra CLI arguments, culprits the message must name)
 ARCHIVE_CASES = [
-    ("referenced member over the member limit", in_fmu(PIFC, adding("resources/big.bin", 600 * MiB,
-                                                                    "modelDescription.xml")),
-     [], ["wmr_pifc.fmu", "'resources/big.bin'", "limit of 512.0 MiB per member"]),
+    ("referenced member over the member limit", declaring(PIFC, "resources/big.bin", 600 * MiB),
+     [], ["wmr_pifc.fmu", "'resources/big.bin'", "unpacks to 600.0 MiB", "limit of 512.0 MiB per member"]),
+    ("member holding more than it declares", declaring(PIFC, "resources/extra.bin", 10),
+     [], ["wmr_pifc.fmu", "cannot unpack member 'resources/extra.bin'"]),
     ("member over a lowered member limit", in_fmu(PIFC, adding("resources/big.bin", 8 * MiB, "modelDescription.xml")),
      ["--unpack-limits", "member=4M"], ["'resources/big.bin'", "per member"]),
     ("zip bomb ratio", in_fmu(PIFC, adding("resources/big.bin", 8 * MiB, "modelDescription.xml")),
