@@ -87,9 +87,11 @@ def test_a_python_control_system_gives_the_indices_of_its_matrices():
     assert step_indices(sys) == step_indices(([2.0, 1.0], [1.0, 0.8, 1.0]))
 
 
-def test_an_unstable_system_is_refused():
+@pytest.mark.parametrize("den", [[1.0, -0.5], [1.0, 0.0], [1.0, 0.0, 1.0]], ids=["unstable", "integrator", "undamped"])
+def test_a_system_that_does_not_settle_is_refused(den):
+    """A pole on the imaginary axis (an integrator, an undamped oscillator) does not settle either."""
     with pytest.raises(ParameterError, match="^the system is not stable: its step response does not settle$"):
-        step_indices(([1.0], [1.0, -0.5]))
+        step_indices(([1.0], den))
 
 
 def test_the_grid_holds_its_ends_exactly_and_the_points_asked():

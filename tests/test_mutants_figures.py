@@ -72,13 +72,15 @@ def test_a_short_response_is_drawn_whole():
     assert drawn_t is t and drawn_y is y  # DRAWN_SAMPLES samples still are all drawn
 
 
-@pytest.mark.parametrize("n", [DRAWN_SAMPLES + 1, 10 * DRAWN_SAMPLES + 7])
+@pytest.mark.parametrize("n", [DRAWN_SAMPLES + 1, 3 * DRAWN_SAMPLES + 5, 10 * DRAWN_SAMPLES + 7])
 def test_a_long_response_is_drawn_through_every_runs_extremes_in_time_order(n):
+    """n = 4001: the last run holds two samples and is padded; n = 12005: it is full, its last sample
+    neither its smallest nor its largest (the response's end is drawn for being its end)."""
     rng = np.random.default_rng(n)
     t = np.cumsum(rng.uniform(0.5, 1.5, n))
     y = rng.standard_normal(n)
-    y[1] = y.min() - 1.0  # the second sample the smallest and y[-2] the largest: the padding of the
-    y[-2] = y.max() + 1.0  # last run (copies of y[-1]) must not stand in for either
+    y[-3], y[-2], y[-1] = 5.0, -5.0, 0.0
+    y[1] = y.min() - 1.0  # the smallest: padding the last run with copies of it would hide that run's minimum
     drawn_t, drawn_y = visible_samples(t, y)
     index = np.searchsorted(t, drawn_t)
     np.testing.assert_array_equal(t[index], drawn_t)  # samples of the response, not new points
