@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from wmr_cosim.core.errors import ParameterError
-from wmr_cosim.design.fig5 import (BETA_DIAGRAM_MAX, GOLDEN_RATIO_SQUARED, beta_grid, performance_indices,
-                                   require_band, require_resolvable, resolvable, smallest_resolvable_beta,
-                                   step_indices)
+from wmr_cosim.design.fig5 import (BETA_DIAGRAM_MAX, GOLDEN_RATIO_SQUARED, beta_grid, design_diagrams,
+                                   performance_indices, require_band, require_resolvable, resolvable,
+                                   smallest_resolvable_beta, step_indices)
 
 
 @pytest.mark.parametrize("band", [0.0, 1.0, 1e-7, -0.02])
@@ -117,3 +117,15 @@ def test_a_response_inside_the_band_from_the_start_has_settled_at_zero():
     s = step_indices(([0.99 * T * K, K], [T, 1.0]))
     assert s.settling_time == 0.0 and s.first_settling_time == 0.0 and s.overshoot_pct == 0.0
     assert s.final_value == pytest.approx(K, rel=1e-12)
+
+
+def test_the_defaults_are_the_papers_diagrams_without_reference_filter_and_a_2_percent_band():
+    assert resolvable(4.0) and not resolvable(1.0)
+    assert smallest_resolvable_beta() == smallest_resolvable_beta("none", 0.02)
+    grid = beta_grid()
+    assert len(grid) == 200 and grid[-1] == BETA_DIAGRAM_MAX
+    betas = [2.0, 4.0]
+    default, explicit = design_diagrams(betas), design_diagrams(betas, "none", 0.02)
+    assert default.ref_filter == "none" and default.band == 0.02
+    for name in ("overshoot_pct", "settling_time", "first_settling_time", "phase_margin_deg"):
+        np.testing.assert_array_equal(getattr(default, name), getattr(explicit, name))
