@@ -98,8 +98,8 @@ def test_a_long_response_is_drawn_through_every_runs_extremes_in_time_order(n):
 def sensitivity():
     from wmr_cosim.design.sensitivity import NominalLoop, sensitivity_response
 
-    return sensitivity_response(NominalLoop(4.0, 1.0, 1.0), "k_p", "reference", stop_time=30.0, points=3 * DRAWN_SAMPLES,
-                                delta=0.2)
+    return sensitivity_response(NominalLoop(4.0, 1.0, 1.0), "k_p", "reference", stop_time=30.0,
+                                points=3 * DRAWN_SAMPLES, delta=0.2)
 
 
 def _named_lines(ax):
