@@ -129,3 +129,33 @@ def test_the_defaults_are_the_papers_diagrams_without_reference_filter_and_a_2_p
     assert default.ref_filter == "none" and default.band == 0.02
     for name in ("overshoot_pct", "settling_time", "first_settling_time", "phase_margin_deg"):
         np.testing.assert_array_equal(getattr(default, name), getattr(explicit, name))
+
+
+@pytest.mark.parametrize("order", [6, 11, 14])
+def test_a_repeated_pole_settles_when_the_regularized_gamma_function_says(order):
+    """1 / (s + 1)^N: 1 - y(t) = Q(N, t), the regularized upper incomplete gamma function, so t_s solves
+    Q(N, t_s) = band.  From N = 11 on, the response is still outside the band at the end of the first grid
+    (its slow mode's residue grows like t^(N-1)): the grid must be extended to find t_s."""
+    from scipy.special import gammainccinv
+
+    s = step_indices(([1.0], list(np.poly([-1.0] * order))), 0.02)
+    assert s.overshoot_pct == 0.0
+    assert s.settling_time == pytest.approx(gammainccinv(order, 0.02), rel=1e-9)
+    assert s.first_settling_time == s.settling_time
+
+
+def test_below_phi_squared_the_filter_16_loop_is_refused_saying_so():
+    with pytest.raises(ParameterError, match=r"^beta = 2 is not allowed .*\(closer to 2.618 the step response"):
+        performance_indices(2.0, "16")
+
+
+def test_a_largest_beta_below_the_default_first_one_is_refused():
+    with pytest.raises(ParameterError, match=r"^beta_max = 1.05 is not allowed: it must be > 1.05, the default first"):
+        beta_grid(beta_max=1.05)
+
+
+def test_fig5_ticks_reach_the_end_of_the_papers_range():
+    from wmr_cosim.figures.design import plot_design
+
+    ax = plot_design(design_diagrams(beta_grid(beta_min=1.5, beta_max=20.0, points=5))).axes[0]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["1.5", "2", "3", "4", "5", "7", "10", "15", "20"]
