@@ -70,9 +70,13 @@ def test_a_first_order_lag_in_every_form_has_its_closed_form_indices():
     forms = [([K], [T, 1.0]),  # (num, den)
              ([[-1.0 / T]], [[1.0]], [[K / T]], [[0.0]]),  # (A, B, C, D) as nested lists
              (np.array([[-1.0 / T]]), np.array([1.0]), np.array([K / T]), np.array(0.0))]  # 1-D and 0-D arrays
+    t_end = (math.log(1.0 / band) + 12.0) * T  # the grid's end: ln(1 / band) and 12 more time constants
     for form in forms:
         s = step_indices(form, band)
         assert s.overshoot_pct == 0.0
+        # monotone: its "peak" is the grid's last sample (StepIndices), not a refined maximum
+        assert s.peak_time == pytest.approx(t_end, rel=1e-12)
+        assert s.peak == pytest.approx(K * (1.0 - math.exp(-t_end / T)), rel=1e-12)
         assert s.final_value == pytest.approx(K, rel=1e-12)
         assert s.settling_time == pytest.approx(expected, rel=1e-6)
         assert s.first_settling_time == pytest.approx(expected, rel=1e-6)

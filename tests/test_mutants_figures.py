@@ -72,10 +72,11 @@ def test_a_short_response_is_drawn_whole():
     assert drawn_t is t and drawn_y is y  # DRAWN_SAMPLES samples still are all drawn
 
 
-@pytest.mark.parametrize("n", [DRAWN_SAMPLES + 1, 3 * DRAWN_SAMPLES + 5, 10 * DRAWN_SAMPLES + 7])
+@pytest.mark.parametrize("n", [DRAWN_SAMPLES + 1, 3 * DRAWN_SAMPLES + 5, 7 * DRAWN_SAMPLES // 2,
+                               10 * DRAWN_SAMPLES + 7])
 def test_a_long_response_is_drawn_through_every_runs_extremes_in_time_order(n):
-    """n = 4001: the last run holds two samples and is padded; n = 12005: it is full, its last sample
-    neither its smallest nor its largest (the response's end is drawn for being its end)."""
+    """n = 4001: the last run holds two samples and is padded; n = 14000: 2000 full runs of 7, no padding,
+    the last sample neither its run's smallest nor its largest (drawn for being the response's end)."""
     rng = np.random.default_rng(n)
     t = np.cumsum(rng.uniform(0.5, 1.5, n))
     y = rng.standard_normal(n)
