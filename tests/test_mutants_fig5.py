@@ -163,3 +163,11 @@ def test_fig5_ticks_reach_the_end_of_the_papers_range():
 
     ax = plot_design(design_diagrams(beta_grid(beta_min=1.5, beta_max=20.0, points=5))).axes[0]
     assert [t.get_text() for t in ax.get_xticklabels()] == ["1.5", "2", "3", "4", "5", "7", "10", "15", "20"]
+
+
+def test_a_response_that_starts_at_its_peak_has_it_at_time_zero():
+    """(2 s + 1) / (s + 1): y(0+) = 2 falls to 1 as 1 + exp(-t): overshoot 100 % at t = 0."""
+    s = step_indices(([2.0, 1.0], [1.0, 1.0]))
+    assert s.peak_time == 0.0 and s.peak == pytest.approx(2.0, rel=1e-12)
+    assert s.overshoot_pct == pytest.approx(100.0, rel=1e-10)
+    assert s.settling_time == pytest.approx(math.log(1.0 / 0.02), rel=1e-9)  # exp(-t) = 0.02
