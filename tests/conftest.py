@@ -12,6 +12,15 @@ import os
 import shutil
 import tempfile
 
+# Under mutmut (docs/mutation.md), which sets MUTANT_UNDER_TEST in every process of a run: the
+# user's cache and the FMUs built kept in mutants/ for the run's later mutant processes.
+MUTATION_RUN = "MUTANT_UNDER_TEST" in os.environ
+if MUTATION_RUN:
+    from tests.mutation_store import STORE, use_build_store
+
+    os.environ["WMR_COSIM_CACHE"] = str(STORE / "cache")
+    use_build_store()
+
 # The user's cache (unpacked FMUs, the compiled loop: wmr_cosim.cache) of this test session alone,
 # shared by the processes the tests start.
 if "WMR_COSIM_CACHE" not in os.environ:
@@ -195,7 +204,8 @@ def pytest_sessionfinish(session, exitstatus):
 
 
 def pytest_unconfigure(config):
-    if _EXIT_STATUS and not hasattr(config, "workerinput"):  # not in a pytest-xdist worker
+    # Not in a pytest-xdist worker, nor under mutmut, which runs pytest inside its own process.
+    if _EXIT_STATUS and not hasattr(config, "workerinput") and not MUTATION_RUN:
         import atexit as _atexit
         import sys as _sys
 

@@ -5,9 +5,18 @@ failure (``-x``); it passes them in no particular order. Run first, the unit tes
 mutants before any test sets up the FMU build or a paper-case run (seconds each), so a killed
 mutant costs a fraction of a second. Whole modules move, each in its own order: tests of one
 module may share a module-scoped fixture and rely on their order.
+
+mutmut records which functions each test calls between that test's start and its teardown, so
+what a module- or session-scoped fixture calls when it is set up counts only for the first test
+that asks for it: a mutant reached only through the fixture (one in the orchestrator, through the
+paper-case runs) would be tried with that one test, not with the tests that check the fixture's
+result. In mutmut's statistics run this plugin therefore also counts, for every test, what each
+of its fixtures called when it was set up (its own fixtures' setups included).
 """
 
 import os
+
+import pytest
 
 # Fixtures whose setup builds the FMUs or runs the paper case (tests/conftest.py and test modules).
 EXPENSIVE = {"cli_build", "fmu_dir", "paper_ssp", "runs", "paper_run", "result", "figures", "paper_runs",
@@ -38,3 +47,37 @@ def pytest_collection_modifyitems(session, config, items):
         modules = {m: group for m, group in modules.items() if m in keep}
     ordered = sorted(modules.values(), key=lambda group: max(cost(item) for item in group))
     items[:] = [item for group in ordered for item in group]
+
+
+_FIXTURE_CALLS = {}  # fixture definition -> the mutated functions its setup called (statistics run)
+
+
+def _statistics_run():
+    return os.environ.get("MUTANT_UNDER_TEST") == "stats"  # set by mutmut for that run
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_fixture_setup(fixturedef, request):
+    if not _statistics_run():
+        yield
+        return
+    from mutmut.state import state
+
+    outer, state()._stats = state()._stats, set()  # the trampolines add each call's name to this set
+    try:
+        yield
+    finally:
+        calls = state()._stats
+        _FIXTURE_CALLS.setdefault(fixturedef, set()).update(calls)
+        state()._stats = outer | calls  # a fixture that asks for this one called it too
+
+
+@pytest.hookimpl(tryfirst=True)  # before mutmut's own teardown hook files the calls under the test
+def pytest_runtest_teardown(item, nextitem):
+    if not _statistics_run():
+        return
+    from mutmut.state import state
+
+    info = getattr(item, "_fixtureinfo", None)  # a test function's fixtures
+    for definitions in (info.name2fixturedefs.values() if info else ()):
+        state()._stats.update(_FIXTURE_CALLS.get(definitions[-1], ()))
