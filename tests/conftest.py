@@ -12,13 +12,12 @@ import os
 import shutil
 import tempfile
 
-# Under mutmut (docs/mutation.md), which sets MUTANT_UNDER_TEST in every process of a run: the
-# user's cache and the FMUs built kept in mutants/ for the run's later mutant processes.
+# Under mutmut (docs/mutation.md), which sets MUTANT_UNDER_TEST in every process of a run: the FMUs
+# built once for all the run's mutant processes (tests/mutation_store.py).
 MUTATION_RUN = "MUTANT_UNDER_TEST" in os.environ
 if MUTATION_RUN:
-    from tests.mutation_store import STORE, use_build_store
+    from tests.mutation_store import use_build_store
 
-    os.environ["WMR_COSIM_CACHE"] = str(STORE / "cache")
     use_build_store()
 
 # The user's cache (unpacked FMUs, the compiled loop: wmr_cosim.cache) of this test session alone,
@@ -199,8 +198,22 @@ def set_(slave, **values):
 _EXIT_STATUS = []
 
 
+def _mutant_process():
+    """Whether this is a process mutmut forked to try one mutant (its name is in MUTANT_UNDER_TEST)."""
+    return MUTATION_RUN and "__mutmut_" in os.environ.get("MUTANT_UNDER_TEST", "")
+
+
+def pytest_sessionstart(session):
+    # A mutant's process gets a user cache of its own: its mutant may write a wrong entry (an FMU
+    # unpacked wrongly, say) that would otherwise be read by the mutant processes after it.
+    if _mutant_process():
+        os.environ["WMR_COSIM_CACHE"] = tempfile.mkdtemp(prefix="wmr_cosim_mutant_cache_")
+
+
 def pytest_sessionfinish(session, exitstatus):
     _EXIT_STATUS.append(int(exitstatus))
+    if _mutant_process():
+        shutil.rmtree(os.environ["WMR_COSIM_CACHE"], ignore_errors=True)
 
 
 def pytest_unconfigure(config):
