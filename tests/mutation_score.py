@@ -65,6 +65,8 @@ def main(argv):
     print(f"{'package':<24} {'killed':>7} {'survived':>8} {'equiv.':>7} {'timeout':>7} {'crashed':>7} {'no tests':>8} "
           f"{'score':>7}")
     for package, c in sorted(counts.items()):
+        if c["not sampled"] == sum(c.values()):
+            continue  # none of it in the sample
         killed = c["killed"] + c["timeout"] + c["segfault"]  # a crash of the tests' process detects it too
         live = c["survived"] + c["no tests"] + c["suspicious"]
         score = f"{killed / (killed + live):.1%}" if killed + live else "-"

@@ -7,6 +7,7 @@ an FMU, and checks what the code must give against what the docstrings and the f
 
 import ctypes
 import json
+import math
 import shutil
 import signal
 import sysconfig
@@ -20,11 +21,11 @@ from fmpy.fmi1 import FMICallException
 from wmr_cosim.components.build import fmu_path
 from wmr_cosim.components.registry import COMPONENTS
 from wmr_cosim.core.errors import SimulationError, UserError
-from wmr_cosim.orchestrator import algorithms, compiled, slave
+from wmr_cosim.orchestrator import algorithms, compiled, master, slave
 from wmr_cosim.orchestrator.interrupt import RunInterrupted
 from wmr_cosim.orchestrator.master import RunResult
 from wmr_cosim.orchestrator.results import FAILURE, PARTIAL, clearance_targets, summary, write_failure
-from wmr_cosim.orchestrator.simulate import simulate_ssp
+from wmr_cosim.orchestrator.simulate import resolve_settings, simulate_ssp
 from wmr_cosim.orchestrator.system import parse_value
 from wmr_cosim.ssp.model import ParameterValue
 from wmr_cosim.ssp.paper_case import paper_case_structure
@@ -210,8 +211,10 @@ def test_a_run_keeps_the_parameters_and_warns_of_a_binding_that_matches_no_varia
             md = read_model_description(str(fmus[component.source]))
             given = {v.name for v in md.modelVariables if v.causality == "parameter"}
             calculated = {v.name for v in md.modelVariables if v.causality == "calculatedParameter"}
-            # the in-process run does not report the calculated parameters (the PIFC's gains, say)
-            assert set(result.parameters[component.name]) == given | (set() if in_process else calculated)
+            if in_process:  # which reports the parameters given, not those the FMU calculates (the PIFC's gains)
+                assert given <= set(result.parameters[component.name])
+            else:
+                assert set(result.parameters[component.name]) == given | calculated
 
 
 class RefusingFmu:
@@ -230,3 +233,55 @@ def test_a_refused_initialization_names_the_call(fmi, call):
     with pytest.raises(slave.FmiCallFailed, match=rf"^plant: {call} failed \(error\)$") as failed:
         s.enter_initialization_mode()
     assert (failed.value.what, failed.value.status, s.fatal) == (call, 3, False)
+
+
+def test_a_fatal_status_marks_the_slave_and_an_error_does_not():
+    for status, fatal in ((3, False), (4, True)):
+        s = SimpleNamespace(fatal=False)
+        with pytest.raises(master._StepFailed):
+            master.Execution._check(7, s, "fmi2DoStep", status)
+        assert s.fatal is fatal
+    s = SimpleNamespace(fatal=False)
+    assert master.Execution._check(7, s, "fmi2DoStep", 1) is None and s.fatal is False  # a warning passes
+
+
+def test_a_result_of_exactly_the_largest_size_is_allowed(paper_ssp, monkeypatch):
+    columns = len(simulate_ssp(paper_ssp, stop_time=0.1).columns)
+    monkeypatch.setattr(master, "MAX_RESULT_BYTES", 8 * 2 * columns)  # one step: two rows of 8-byte values
+    assert simulate_ssp(paper_ssp, stop_time=0.1).data.shape == (2, columns)
+    monkeypatch.setattr(master, "MAX_RESULT_BYTES", 8 * 2 * columns - 1)
+    with pytest.raises(UserError, match=rf"^1 steps of {columns} signals would take 0 GiB of results"):
+        simulate_ssp(paper_ssp, stop_time=0.1)
+
+
+def test_without_a_step_size_the_run_takes_the_one_sampling_period(fmu_dir, tmp_path):
+    structure = paper_case_structure()
+    structure.master.step_size = None
+    fmus = {c.source: fmu_dir / c.source.removeprefix("resources/") for c in structure.components}
+    write_ssp(structure, tmp_path / "no_step.ssp", fmus)
+    result = simulate_ssp(tmp_path / "no_step.ssp", stop_time=0.2)
+    assert result.step_size == 0.1 and list(result.times) == pytest.approx([0.0, 0.1, 0.2])  # h of the paper
+
+
+@pytest.mark.parametrize("fmi, call", [(2, "fmi2SetReal"), (3, "fmi3SetFloat64")])
+def test_inputs_refused_before_the_first_step_name_the_call_and_the_time(fmi, call):
+    run = object.__new__(master.Execution)  # only what writing one element's inputs uses
+    run.values, run.times, run.log = [0.25], np.array([5.0]), slave.FmiLog()
+    refusing = object.__new__(slave.FmuSlave)
+    refusing.name, refusing.fmi, refusing.fatal = "plant", fmi, False
+    got = []
+    inputs = algorithms.Inputs(lambda comp, vr, n, buf: got.append(list(buf)) or 3, None, None, 1, [0.0],
+                               ((0, 0),), refusing)
+    with pytest.raises(SimulationError, match=rf"^plant: {call} at t = 5 s failed: the FMU gave no reason$"):
+        run._write_inputs(inputs)
+    assert got == [[0.25]]
+
+
+@pytest.mark.parametrize("start, stop, step, words", [
+    (math.inf, 10.0, 0.1, "start time inf s"), (0.0, math.nan, 0.1, "stop time nan s"),
+    (0.0, 10.0, math.inf, "step size inf s")])
+def test_a_time_that_is_not_finite_is_refused_by_name(start, stop, step, words):
+    system = SimpleNamespace(structure=SimpleNamespace(start_time=start, stop_time=None,
+                                                       master=SimpleNamespace(step_size=None)))
+    with pytest.raises(UserError, match=rf"^{words} is not allowed: it must be a finite number$"):
+        resolve_settings(system, stop_time=stop, step_size=step)

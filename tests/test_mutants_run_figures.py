@@ -28,18 +28,20 @@ OBSTACLES = [(7.0, 2.0), (5.0, 7.0), (1.0, 2.0)]  # the paper's (SPEC section 6)
 PERSON_COLOURS = ("#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf", "#2ca02c")
 
 
-def person(i):
-    return np.full_like(TIMES, float(i)), 3.0 + 0.01 * TIMES
+def person(i, speed=0.01):
+    return np.full_like(TIMES, float(i)), 3.0 + speed * TIMES
 
 
-def made_up_run():
+def made_up_run(speed=0.01, x_r_end=1.0, robot=ROBOT, start=0.0):
+    """The run of the module docstring; or with the people walking at ``speed``, the reference ending at
+    x = ``x_r_end``, the robot at ``robot``, the times starting at ``start``."""
     planner = {v.name: v.start for v in COMPONENTS["planner"].variables if v.causality == "parameter"}
-    columns = {"planner.x_r": np.linspace(10.0, 1.0, TIMES.size), "planner.y_r": np.linspace(1.0, 11.0, TIMES.size),
-               "plant.x": np.full_like(TIMES, ROBOT[0]), "plant.y": np.full_like(TIMES, ROBOT[1]),
+    columns = {"planner.x_r": np.linspace(10.0, x_r_end, TIMES.size), "planner.y_r": np.linspace(1.0, 11.0, TIMES.size),
+               "plant.x": np.full_like(TIMES, robot[0]), "plant.y": np.full_like(TIMES, robot[1]),
                "pifc_v.u": np.sin(TIMES), "pifc_theta.u": np.cos(TIMES)}
     for i in range(1, N_PEOPLE + 1):
-        columns[f"people.p{i}_x"], columns[f"people.p{i}_y"] = person(i)
-    return RunResult(times=TIMES, columns=list(columns), data=np.column_stack(list(columns.values())),
+        columns[f"people.p{i}_x"], columns[f"people.p{i}_y"] = person(i, speed)
+    return RunResult(times=TIMES + start, columns=list(columns), data=np.column_stack(list(columns.values())),
                      parameters={"planner": planner, "people": {"n_people": N_PEOPLE}},
                      models={"planner": "wmr_planner", "plant": "wmr_plant", "people": "wmr_pedestrians",
                              "pifc_v": "wmr_pifc", "pifc_theta": "wmr_pifc"},
@@ -240,3 +242,57 @@ def test_each_figure_is_written_where_asked(result, tmp_path):
     for key, make in made.items():
         make(tmp_path / f"{key}.png")
         assert (tmp_path / f"{key}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", key
+
+
+def test_the_space_draws_the_reference_dotted_the_robot_and_the_people_solid(drawn):
+    ax = the_axes(drawn["space"])
+    reference, robot = labelled(ax, "reference trajectory"), labelled(ax, "robot")
+    assert (reference.get_color(), reference.get_linestyle(), reference.get_linewidth()) == ("k", ":", 1.5)
+    assert (robot.get_color(), robot.get_linestyle(), robot.get_linewidth()) == ("b", "-", 1.2)
+    np.testing.assert_array_equal(reference.get_xdata(), np.linspace(10.0, 1.0, TIMES.size))
+    np.testing.assert_array_equal(robot.get_ydata(), np.full_like(TIMES, ROBOT[1]))
+    for i in range(1, N_PEOPLE + 1):
+        path = labelled(ax, f"person {i}")
+        assert (path.get_linestyle(), path.get_linewidth(), path.get_marker()) == ("-", 1.0, "None")
+    assert ax.get_title() == "Trajectory among the people (marks every 100 s)"
+
+
+def test_the_planes_hold_the_reference_the_robot_and_the_people():
+    # the reference out to x = 14, the robot at y = -2: x 1 ... 14, y -2 ... 11, a margin of 0.08 * 13 m
+    drawn = figures.draw_figures(made_up_run(x_r_end=14.0, robot=(10.0, -2.0)))
+    for key, ylim in (("fig7", (1.0 - 1.04, 11.0 + 1.04)), ("fig8", (-2.0 - 1.04, 11.0 + 1.04)),
+                      ("space", (-2.0 - 1.04, 11.0 + 1.04))):
+        ax = the_axes(drawn[key])
+        assert ax.get_xlim() == pytest.approx((1.0 - 1.04, 14.0 + 1.04), abs=1e-12), key
+        assert ax.get_ylim() == pytest.approx(ylim, abs=1e-12), key
+    people_only = made_up_run(speed=0.05)  # person 1 to y = 23 at 400 s: above everything else
+    ax = the_axes(figures.draw_figures(people_only)["space"])
+    assert ax.get_ylim() == pytest.approx((1.0 - 0.08 * 22.0, 23.0 + 0.08 * 22.0), abs=1e-12)
+
+
+def test_the_closest_approach_is_found_over_the_whole_run():
+    # the people walk towards the robot's y: person 8, (8, 3 - 0.01 t), is 2 m away at t = 200 s
+    ax = the_axes(figures.draw_figures(made_up_run(speed=-0.01))["space"])
+    (cross,) = [ln for ln in ax.get_lines() if ln.get_label().startswith("closest: ")]
+    assert cross.get_label() == "closest: 2.00 m at 200 s"
+
+
+def test_the_time_marks_count_from_the_start_of_the_run():
+    ax = the_axes(figures.draw_figures(made_up_run(start=30.0))["space"])
+    assert [t.get_text() for t in ax.texts] == ["30 s", "130 s", "230 s", "330 s", "430 s"]
+
+
+def test_the_clearance_draws_each_target_thin_the_nearest_bold_and_the_bound_dashed_against_time():
+    result = made_up_run(start=30.0)
+    ax = the_axes(figures.figure_clearance(result, "plant"))
+    names = ["obstacle 1", "obstacle 2", "obstacle 3"] + [f"person {i}" for i in range(1, N_PEOPLE + 1)]
+    for name in names:
+        line = labelled(ax, name)
+        assert line.get_linewidth() == 0.8
+        np.testing.assert_array_equal(line.get_xdata(), TIMES + 30.0)
+    nearest = labelled(ax, "nearest")
+    assert (nearest.get_color(), nearest.get_linestyle(), nearest.get_linewidth()) == ("k", "-", 1.6)
+    np.testing.assert_array_equal(nearest.get_xdata(), TIMES + 30.0)
+    bound = labelled(ax, "0.5 m")  # the clearance the robot must keep (SPEC section 8)
+    assert (bound.get_color(), bound.get_linestyle(), bound.get_linewidth()) == ("r", "--", 1.0)
+    assert list(bound.get_ydata()) == [0.5, 0.5]
