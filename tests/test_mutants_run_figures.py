@@ -296,3 +296,53 @@ def test_the_clearance_draws_each_target_thin_the_nearest_bold_and_the_bound_das
     bound = labelled(ax, "0.5 m")  # the clearance the robot must keep (SPEC section 8)
     assert (bound.get_color(), bound.get_linestyle(), bound.get_linewidth()) == ("r", "--", 1.0)
     assert list(bound.get_ydata()) == [0.5, 0.5]
+
+
+def recorded_animation(result, tmp_path, frames):
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(matplotlib.animation, "FuncAnimation", RecordedAnimation)
+        figures.write_animation(result, tmp_path / "animation.gif", frames=frames)
+    return RecordedAnimation.made[-1]
+
+
+def test_the_animation_shows_the_scene_in_metres_with_its_clock_in_a_corner(tmp_path):
+    # the robot at y = -2: x 1 ... 10, y -2 ... 11, 8 % of 13 m around (the limits hold the robot, the people
+    # and the scene, not the reference, here out to x = 14)
+    shown = recorded_animation(made_up_run(x_r_end=14.0, robot=(10.0, -2.0)), tmp_path, frames=5)
+    assert tuple(shown.fig.get_size_inches()) == (5.6, 5.6)
+    ax = the_axes(shown.fig)
+    assert ax.get_xlim() == pytest.approx((1.0 - 1.04, 10.0 + 1.04), abs=1e-12)
+    assert ax.get_ylim() == pytest.approx((-2.0 - 1.04, 11.0 + 1.04), abs=1e-12)
+    assert (ax.get_xlabel(), ax.get_ylabel(), ax.get_aspect()) == ("x [m]", "y [m]", 1.0)
+    reference = ax.get_lines()[0]
+    assert (reference.get_color(), reference.get_linestyle(), reference.get_linewidth()) == ("k", ":", 1.0)
+    np.testing.assert_array_equal(reference.get_xdata(), np.linspace(10.0, 14.0, TIMES.size))
+    np.testing.assert_array_equal(reference.get_ydata(), np.linspace(1.0, 11.0, TIMES.size))
+    assert sum(ln.get_marker() == "o" and ln.get_markersize() > 7 for ln in ax.get_lines()) == 3  # the obstacles
+    (clock,) = ax.texts
+    assert clock.get_position() == (0.02, 0.97) and clock.get_transform() is ax.transAxes
+    assert (clock.get_va(), clock.get_fontsize()) == ("top", 9)
+
+
+def test_the_animation_has_two_frames_at_least_and_needs_a_plant(tmp_path):
+    assert recorded_animation(made_up_run(), tmp_path, frames=1).frames == [0, 400]
+    result = made_up_run()
+    result.models = {"planner": "wmr_planner"}
+    with pytest.raises(ValueError, match="^an animation needs a wmr_plant element$"):
+        figures.write_animation(result, tmp_path / "none.gif")
+
+
+def test_the_clearance_axes_are_named_and_span_the_run():
+    ax = the_axes(figures.figure_clearance(made_up_run(start=30.0), "plant"))
+    assert (ax.get_xlabel(), ax.get_ylabel(), ax.get_title()) == ("t [s]", "clearance [m]", "Clearance versus time")
+    assert ax.get_xlim() == (30.0, 430.0)
+    assert [t.get_fontsize() for t in ax.get_legend().get_texts()] == [7] * (3 + N_PEOPLE + 2)
+
+
+def test_a_plant_input_fed_by_nothing_has_no_control_figure(tmp_path):
+    result = made_up_run()
+    result.links = [("pifc_v.u", "plant.u1")]
+    assert "fig10" not in figures.draw_figures(result)
+    written = figures.write_figures(result, tmp_path)
+    assert written == [tmp_path / figures.FIGURES[k] for k in ("fig7", "fig8", "fig9", "space", "clearance")]
+    assert all(p.read_bytes()[:4] == b"\x89PNG" for p in written)
