@@ -12,9 +12,9 @@ A survivor counts as equivalent when the section "### Equivalent" of docs/mutati
 there are listed.
 
 When ``mutants/mutation_sample.txt`` exists (written by ``tests/mutation_sample.py``), only the
-mutants it names are counted, and a package of which some mutants were not checked gets the
-score's exact (Clopper-Pearson) 95 % interval: an estimate of the package's score that holds
-because the sample is a uniform random one.
+mutants it names are counted, and a package of which only a sample was drawn gets the score's
+exact (Clopper-Pearson) 95 % interval: an estimate of the package's score that holds because the
+sample is a uniform random one (a run stopped before its end is no such sample: no interval).
 """
 
 import re
@@ -74,7 +74,7 @@ def main(argv):
               f"{c['segfault']:>7} {c['no tests']:>8} {score:>7}")
         if c["not checked"]:
             print(f"{'':<24} ({c['not checked']} not checked)")
-        if c["not sampled"] or c["not checked"]:
+        if c["not sampled"]:  # an estimate only where a random sample was drawn, not for a run cut short
             if killed + live:
                 checked = sum(c.values()) - c["not sampled"] - c["not checked"]
                 print(f"{'':<24} ({checked} of its {sum(c.values())} mutants checked: "
