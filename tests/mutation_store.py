@@ -2,7 +2,7 @@
 
 mutmut runs the tests that reach a mutant in a process forked for it, so every session fixture
 and every test that builds FMUs into a fresh folder builds them again: four FMUs, each with its
-compiled loader, about 15 s a time. The build (``wmr_cosim.components``) is not under mutation
+compiled loader, 4 s or more a time (4.3 s here, untraced). The build (``wmr_cosim.components``) is not under mutation
 and an FMU carries its own copy of the core, which a mutant never reaches (docs/mutation.md), so
 under mutmut :func:`use_build_store` makes ``build_fmu`` build into :data:`STORE` (inside
 ``mutants/``, removed with it) and copy that FMU to where it was asked for. The store's build is
