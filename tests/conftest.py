@@ -12,6 +12,14 @@ import os
 import shutil
 import tempfile
 
+# Under mutmut (docs/mutation.md), which sets MUTANT_UNDER_TEST in every process of a run: the FMUs
+# built once for all the run's mutant processes (tests/mutation_store.py).
+MUTATION_RUN = "MUTANT_UNDER_TEST" in os.environ
+if MUTATION_RUN:
+    from tests.mutation_store import use_build_store
+
+    use_build_store()
+
 # The user's cache (unpacked FMUs, the compiled loop: wmr_cosim.cache) of this test session alone,
 # shared by the processes the tests start.
 if "WMR_COSIM_CACHE" not in os.environ:
@@ -190,12 +198,27 @@ def set_(slave, **values):
 _EXIT_STATUS = []
 
 
+def _mutant_process():
+    """Whether this is a process mutmut forked to try one mutant (its name is in MUTANT_UNDER_TEST)."""
+    return MUTATION_RUN and "__mutmut_" in os.environ.get("MUTANT_UNDER_TEST", "")
+
+
+def pytest_sessionstart(session):
+    # A mutant's process gets a user cache of its own: its mutant may write a wrong entry (an FMU
+    # unpacked wrongly, say) that would otherwise be read by the mutant processes after it.
+    if _mutant_process():
+        os.environ["WMR_COSIM_CACHE"] = tempfile.mkdtemp(prefix="wmr_cosim_mutant_cache_")
+
+
 def pytest_sessionfinish(session, exitstatus):
     _EXIT_STATUS.append(int(exitstatus))
+    if _mutant_process():
+        shutil.rmtree(os.environ["WMR_COSIM_CACHE"], ignore_errors=True)
 
 
 def pytest_unconfigure(config):
-    if _EXIT_STATUS and not hasattr(config, "workerinput"):  # not in a pytest-xdist worker
+    # Not in a pytest-xdist worker, nor under mutmut, which runs pytest inside its own process.
+    if _EXIT_STATUS and not hasattr(config, "workerinput") and not MUTATION_RUN:
         import atexit as _atexit
         import sys as _sys
 
