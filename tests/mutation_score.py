@@ -7,7 +7,7 @@ Usage, from the repository root after ``mutmut run``::
 Reads ``mutmut results --all true`` and prints, per package, killed / survived / equivalent /
 timeouts / crashed (mutmut's "segfault") / no tests and the score: killed (timeouts and crashes
 included) over the non-equivalent mutants.
-A survivor counts as equivalent when the section "### Equivalent" of docs/mutation.md names it
+A survivor counts as equivalent when a section "### Equivalent..." of docs/mutation.md names it
 (in backquotes, with or without its leading ``wmr_cosim.<package>.``). The survivors not named
 there are listed.
 
@@ -44,8 +44,9 @@ def interval(killed, alive):
 def main(argv):
     doc = Path(argv[0] if argv else "docs/mutation.md")
     text = doc.read_text(encoding="utf-8") if doc.exists() else ""
-    section = text.partition("### Equivalent")[2].partition("\n### ")[0]
-    named = set(re.findall(r"`([\w.ǁ]+__mutmut_\d+)`", section))
+    # every section headed "### Equivalent..." (one per group of packages)
+    sections = [part.partition("\n## ")[0] for part in text.split("\n### ")[1:] if part.startswith("Equivalent")]
+    named = set(re.findall(r"`([\w.ǁ]+__mutmut_\d+)`", "\n".join(sections)))
     out = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"], capture_output=True,
                          text=True, check=True).stdout
     sample = set(SAMPLE_FILE.read_text().split()) if SAMPLE_FILE.exists() else None

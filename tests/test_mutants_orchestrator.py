@@ -34,7 +34,7 @@ from wmr_cosim.ssp.write import write_ssp
 
 def partial_run(rows):
     times = np.arange(float(rows)) * 0.1
-    return RunResult(times=times, columns=["plant.x"], data=times[:, None] * 2.0, parameters={}, models={},
+    return RunResult.from_columns(times=times, columns=["plant.x"], data=times[:, None] * 2.0, parameters={}, models={},
                      links=[], algorithm="jacobi", order=[], step_size=0.1, wall_time_s=0.0, unconnected=[],
                      warnings=[])
 
@@ -131,7 +131,7 @@ def test_the_python_loops_step_each_element_and_stop_when_asked(name):
     a, b = Element(1.0), Element(10.0, fail_at=1.5)
     values, rows, checked = [0.0, 0.0], {}, []
     state = algorithms.LoopState(values=values, t0=1.0, h=0.5, memmove=lambda dst, src, n: rows.update(
-        {dst: tuple(values)}), row=1, src=0, dst=0, check=lambda *args: checked.append(args),
+        {dst: tuple(values)}), row=1, stride=1, src=0, dst=0, check=lambda *args: checked.append(args),
         stopped=lambda: len(rows) == 3)
     with pytest.raises(algorithms.Stopped) as stop:
         algorithms.ALGORITHMS[name].loop(loop_plans(a, b, values), state, 0, 10)
@@ -146,7 +146,7 @@ def test_the_python_loops_step_each_element_and_stop_when_asked(name):
 def test_the_clearance_targets_are_the_planners_obstacles_and_each_walking_person():
     planner = {v.name: v.start for v in COMPONENTS["planner"].variables if v.causality == "parameter"}
     times = np.arange(3.0)
-    result = RunResult(times=times, columns=["people.p1_x", "people.p1_y"], data=np.column_stack([times, -times]),
+    result = RunResult.from_columns(times=times, columns=["people.p1_x", "people.p1_y"], data=np.column_stack([times, -times]),
                        parameters={"planner": planner, "people": {"n_people": 1}},
                        models={"planner": "wmr_planner", "people": "wmr_pedestrians"}, links=[],
                        algorithm="jacobi", order=[], step_size=1.0, wall_time_s=0.0, unconnected=[], warnings=[])
@@ -183,7 +183,7 @@ def test_the_compiled_loop_loads_with_its_entry_point(monkeypatch):
     monkeypatch.setattr(compiled, "_LOADED", {})  # the first call in a process loads it (from the cache)
     library, problem = compiled.loop_library()
     assert problem is None
-    assert library.wmr_loop.restype is ctypes.c_int and len(library.wmr_loop.argtypes) == 11
+    assert library.wmr_loop.restype is ctypes.c_int and len(library.wmr_loop.argtypes) == 12
 
 
 def test_closing_an_fmi3_instance_forgets_its_environment(fmu3_dir):

@@ -41,7 +41,7 @@ def made_up_run(speed=0.01, x_r_end=1.0, robot=ROBOT, start=0.0):
                "pifc_v.u": np.sin(TIMES), "pifc_theta.u": np.cos(TIMES)}
     for i in range(1, N_PEOPLE + 1):
         columns[f"people.p{i}_x"], columns[f"people.p{i}_y"] = person(i, speed)
-    return RunResult(times=TIMES + start, columns=list(columns), data=np.column_stack(list(columns.values())),
+    return RunResult.from_columns(times=TIMES + start, columns=list(columns), data=np.column_stack(list(columns.values())),
                      parameters={"planner": planner, "people": {"n_people": N_PEOPLE}},
                      models={"planner": "wmr_planner", "plant": "wmr_plant", "people": "wmr_pedestrians",
                              "pifc_v": "wmr_pifc", "pifc_theta": "wmr_pifc"},

@@ -31,6 +31,15 @@ def test_gauss_seidel_cosimulation_equals_the_in_process_loop(runs):
     assert max_difference(runs["gauss-seidel", False], runs["gauss-seidel", True]) <= 1e-9
 
 
+def test_the_in_process_run_reports_the_parameters_the_fmus_report(runs):
+    """Every parameter and calculated parameter (the PI-FCs' K_P, K_I, B_de, B_du, lambda), as the master
+    reads them back from the FMUs: the in-process run computes the calculated ones with the same blocks."""
+    cosim, in_process = runs["gauss-seidel", False].parameters, runs["gauss-seidel", True].parameters
+    assert {"K_P", "K_I"} <= set(cosim["pifc_v"])
+    assert in_process == cosim
+    assert [list(p) for p in in_process.values()] == [list(p) for p in cosim.values()]  # the same order
+
+
 def test_jacobi_cosimulation_equals_the_in_process_jacobi_loop(runs):
     assert max_difference(runs["jacobi", False], runs["jacobi", True]) <= 1e-9
 

@@ -62,6 +62,14 @@ class RunResult:
     unconnected: list
     warnings: list
 
+    @classmethod
+    def from_columns(cls, times, data, **fields):
+        """A result made from its ``times`` and ``data`` (one column per name of ``columns``, in ``fields``),
+        copied into one table."""
+        times = np.asarray(times, dtype=float)
+        data = np.asarray(data, dtype=float).reshape(len(times), -1)
+        return cls(table=np.column_stack([times, data]), **fields)
+
     @property
     def times(self):
         return self.table[:, 0]
