@@ -51,6 +51,14 @@ def _plans(system):
     return plans, first
 
 
+def _parameters(plan):
+    """Every parameter of the element and its calculated parameters, as the master reads them from the FMU
+    (the same block's ``calculated``), in the order of the component's variables."""
+    given = {n: plan.values[n] for n in plan.component.names("parameter")}
+    values = {**given, **{n: float(v) for n, v in plan.component.block.calculated(given).items()}}
+    return {v.name: values[v.name] for v in plan.component.variables if v.name in values}
+
+
 def _initialize(plans, ordered, n_outputs, start_time, stop_time):
     """The blocks, made as the master initializes the FMUs: outputs the parameters fix reach their inputs
     first; then, in stepping order, each block is made from the inputs the blocks before it show."""
@@ -113,8 +121,7 @@ def simulate_in_process(system, step_size, start_time, stop_time, algorithm, ord
     table = np.empty((n_steps + 1, 1 + len(columns)))
     table[:, 0] = start_time + step_size * np.arange(n_steps + 1)
     table[:, 1:] = np.asarray(rows, dtype=float)[:, [position[c] for c in columns]]
-    parameters = {e.name: {k: v for k, v in e.values().items()
-                           if e.variables[k].causality == "parameter"} for e in system.elements}
+    parameters = {plan.name: _parameters(plan) for plan in plans}
     return RunResult(
         table=table, columns=columns,
         parameters=parameters, models={e.name: e.model_name for e in system.elements},
