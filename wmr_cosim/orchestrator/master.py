@@ -162,9 +162,11 @@ class Execution:
                             "lengthen the step")
         self.values = (ctypes.c_double * max(1, len(self.columns)))()
         # One table for the whole result, time first (results.csv's layout): no copy is made to write it.
+        # Its time column is filled from ``times`` when a result is taken: filling it here would touch
+        # every page of the table before the first step (a long run's start would wait for it).
         self.table = np.zeros((self.n_steps + 1, 1 + len(self.columns)))
-        self.table[:, 0] = self.start_time + self.step_size * np.arange(self.n_steps + 1)
-        self.times, self.data = self.table[:, 0], self.table[:, 1:]
+        self.times = self.start_time + self.step_size * np.arange(self.n_steps + 1)
+        self.data = self.table[:, 1:]
 
     # -- setup and initialization -----------------------------------------------------
 
@@ -398,6 +400,7 @@ class Execution:
     def result(self, rows=None):
         """The results so far: all rows, or the first ``rows`` (a run that stopped early)."""
         rows = len(self.times) if rows is None else rows
+        self.table[:rows, 0] = self.times[:rows]
         return RunResult(
             table=self.table[:rows],
             columns=list(self.columns),
