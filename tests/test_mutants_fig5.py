@@ -25,9 +25,9 @@ def test_a_band_outside_its_range_is_refused_naming_it(band):
                             "band = 1e-07 is not allowed: it must satisfy 1e-06 <= band < 1 (0.02 is +-2 %)")
 
 
-@pytest.mark.parametrize("band", [math.nan, math.inf])
-def test_a_band_that_is_no_finite_number_is_refused_naming_it(band):
-    with pytest.raises(ParameterError, match=r"^band = "):
+@pytest.mark.parametrize("band, shown", [(math.nan, "nan"), (math.inf, "inf"), ("wide", "'wide'"), (None, "None")])
+def test_a_band_that_is_no_finite_number_is_refused_naming_it(band, shown):
+    with pytest.raises(ParameterError, match=rf"^band = {shown} is not allowed: it must be a finite number$"):
         require_band(band)
 
 
