@@ -123,8 +123,9 @@ class SlaveBehaviour:
         """Build the core objects from the parameters (validates them); set initial outputs."""
         raise NotImplementedError
 
-    def step(self, current_time, step_size, inputs):
-        """Advance from ``current_time`` by ``step_size`` with ``inputs``, the values of the inputs read."""
+    def do_step(self, current_time, step_size):
+        """Advance from ``current_time`` by ``step_size`` with the inputs read: True, or False for a refused
+        step (:meth:`_refuse_non_finite` and :meth:`_step_failed` are what every component's uses)."""
         raise NotImplementedError
 
     def calculated_parameters(self):
@@ -159,17 +160,6 @@ class SlaveBehaviour:
         self.initialized = True
         self._forget_accessors()  # parameters become read-only
 
-    def do_step(self, current_time, step_size):
-        try:
-            inputs = self._input_values(self)
-            # A sum is finite when every term is (the sum of large finite terms may overflow: look closer).
-            if not math.isfinite(sum(inputs)):
-                self._refuse_non_finite(current_time)
-            self.step(current_time, step_size, inputs)
-        except Exception as e:
-            return self._step_failed(e)
-        return True
-
     def _refuse_non_finite(self, current_time):
         bad = [n for n in self._input_names if not math.isfinite(getattr(self, n))]
         if bad:
@@ -183,12 +173,10 @@ class SlaveBehaviour:
             return False
         raise error
 
-    # One cache per call kind, keyed by the value references: one lookup per FMI call.
-
-    # These two run for every element at every macro step, with the same list of value references
-    # each time: the last list and its accessor are kept beside the cache and tried first (a list
-    # comparison, no tuple made and hashed); the accessor of outputs is the bare attrgetter, that
-    # of inputs the tuple of their names.
+    # One cache per call kind, keyed by the value references.  These two run for every element at
+    # every macro step, with the same list of value references each time: the last list and its
+    # accessor are kept beside the cache and tried first (a list comparison, no tuple made and
+    # hashed); the accessor of outputs is the bare attrgetter, that of inputs an assigner.
 
     def get_reals(self, vrs):
         if vrs == self._last_get[0]:
@@ -435,9 +423,9 @@ class ComponentBehaviour(SlaveBehaviour):
         self._show_outputs = functools.partial(assigner(self._OUTPUTS), self.__dict__)
 
     def do_step(self, current_time, step_size):
-        # SlaveBehaviour.do_step with the step inlined (the same checks, the same calls)
         try:
             inputs = self._input_values(self)
+            # A sum is finite when every term is (the sum of large finite terms may overflow: look closer).
             if not math.isfinite(sum(inputs)):
                 self._refuse_non_finite(current_time)
             if step_size == self._h:
@@ -448,9 +436,6 @@ class ComponentBehaviour(SlaveBehaviour):
         except Exception as e:
             return self._step_failed(e)
         return True
-
-    def step(self, current_time, step_size, inputs):
-        self.__dict__.update(zip(self._OUTPUTS, self.block.step(current_time, step_size, inputs)))
 
     def core_state(self):
         return self.block.get_state()

@@ -43,10 +43,10 @@ def number(value):
 def require_number(name, value):
     """Return ``float(value)``; raise unless it is a finite number (what float() cannot read, by name too)."""
     try:
-        value = float(value)
+        finite = math.isfinite(value := float(value))
     except (TypeError, ValueError):
-        raise DesignParameterError(f"{name} = {value!r} is not allowed: it must be a finite number", [name]) from None
-    if not math.isfinite(value):
+        finite = False  # ``value`` as given, in the message
+    if not finite:
         raise DesignParameterError(f"{name} = {value!r} is not allowed: it must be a finite number", [name])
     return value
 

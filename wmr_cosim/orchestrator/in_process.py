@@ -118,12 +118,10 @@ def simulate_in_process(system, step_size, start_time, stop_time, algorithm, ord
     wall = time.perf_counter() - t0
     columns = [f"{e.name}.{o}" for e in system.elements for o in e.outputs]
     position = {f"{plan.name}.{o}": plan.first + k for plan in plans for k, o in enumerate(plan.component.outputs)}
-    table = np.empty((n_steps + 1, 1 + len(columns)))
-    table[:, 0] = start_time + step_size * np.arange(n_steps + 1)
-    table[:, 1:] = np.asarray(rows, dtype=float)[:, [position[c] for c in columns]]
     parameters = {plan.name: _parameters(plan) for plan in plans}
-    return RunResult(
-        table=table, columns=columns,
+    return RunResult.from_columns(
+        times=start_time + step_size * np.arange(n_steps + 1),
+        data=np.asarray(rows, dtype=float)[:, [position[c] for c in columns]], columns=columns,
         parameters=parameters, models={e.name: e.model_name for e in system.elements},
         links=[(".".join(link.source), ".".join(link.target)) for link in system.links],
         algorithm=algorithm, order=list(order), step_size=step_size, wall_time_s=wall,

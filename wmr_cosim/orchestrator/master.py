@@ -66,9 +66,9 @@ class RunResult:
     def from_columns(cls, times, data, **fields):
         """A result made from its ``times`` and ``data`` (one column per name of ``columns``, in ``fields``),
         copied into one table."""
-        times = np.asarray(times, dtype=float)
-        data = np.asarray(data, dtype=float).reshape(len(times), -1)
-        return cls(table=np.column_stack([times, data]), **fields)
+        # column_stack takes data of shape (samples,) as one column, and (samples, 0) as none
+        return cls(table=np.column_stack([np.asarray(times, dtype=float), np.asarray(data, dtype=float)]),
+                   **fields)
 
     @property
     def times(self):
