@@ -8,6 +8,8 @@ from types import SimpleNamespace
 import wmr_cosim  # noqa: F401  (first: it keeps OpenBLAS to one thread before fmpy imports numpy; see there)
 
 import atexit
+import fcntl
+import json
 import os
 import shutil
 import tempfile
@@ -37,6 +39,27 @@ from wmr_cosim.orchestrator.slave import extracted_fmu
 from wmr_cosim.ssp.paper_case import write_paper_case
 
 
+def once_per_session(tmp_path_factory, name, make):
+    """``make(folder)`` run once for the whole test session, in whichever process asks first.
+
+    pytest-xdist's workers each hold the session fixtures, but share the parent of their base
+    temporary folders: the first worker to ask makes ``folder`` there under a file lock, and
+    the others wait for it and take what ``make`` returned (kept as JSON beside the folder).
+    Returns ``(folder, what make returned)``.
+    """
+    root = tmp_path_factory.getbasetemp()
+    if "PYTEST_XDIST_WORKER" in os.environ:
+        root = root.parent
+    folder, record = root / name, root / f"{name}.json"
+    with open(root / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file is closed
+        if not record.is_file():
+            shutil.rmtree(folder, ignore_errors=True)  # what a worker that failed to make it left
+            folder.mkdir()
+            record.write_text(json.dumps(make(folder)))
+        return folder, json.loads(record.read_text())
+
+
 @pytest.fixture(scope="session")
 def cli_build(tmp_path_factory):
     """``wmr-cosim build --out DIR`` run in-process twice on an empty folder, once per session.
@@ -47,14 +70,17 @@ def cli_build(tmp_path_factory):
     """
     from wmr_cosim.cli import main
 
-    folder = tmp_path_factory.mktemp("build") / "fmus"
-    runs = []
-    for _ in range(2):
-        out = io.StringIO()
-        with contextlib.redirect_stdout(out):
-            status = main(["build", "--out", str(folder)])
-        runs.append(SimpleNamespace(status=status, lines=out.getvalue().splitlines()))
-    return SimpleNamespace(folder=folder, first=runs[0], second=runs[1])
+    def build(folder):
+        runs = []
+        for _ in range(2):
+            out = io.StringIO()
+            with contextlib.redirect_stdout(out):
+                status = main(["build", "--out", str(folder)])
+            runs.append({"status": status, "lines": out.getvalue().splitlines()})
+        return runs
+
+    folder, runs = once_per_session(tmp_path_factory, "build", build)
+    return SimpleNamespace(folder=folder, first=SimpleNamespace(**runs[0]), second=SimpleNamespace(**runs[1]))
 
 
 @pytest.fixture(scope="session")
@@ -70,11 +96,14 @@ def fmu3_dir(tmp_path_factory):
     FMI 3.0 FMUs, their reference results, paper_case.ssp and intelligent_space.ssp (SSP 2.0)."""
     from wmr_cosim.cli import main
 
-    folder = tmp_path_factory.mktemp("build3") / "fmus"
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        status = main(["build", "--out", str(folder), "--fmi", "3"])
-    assert status == 0, out.getvalue()
+    def build(folder):
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            status = main(["build", "--out", str(folder), "--fmi", "3"])
+        return {"status": status, "output": out.getvalue()}
+
+    folder, run = once_per_session(tmp_path_factory, "build3", build)
+    assert run["status"] == 0, run["output"]
     return folder / "fmi3"
 
 
