@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy  # scipy loads a subpackage at its first use, not when pytest collects this file
 from fmpy import read_model_description
-from scipy.integrate import quad
 
 from closed_forms import eq20, lag_integrator_step
 from conftest import get, set_
@@ -101,6 +101,7 @@ def test_plant_in_the_c_host_matches_the_closed_form(c_host, unpack):
         assert vel == pytest.approx(v(t), rel=1e-12, abs=1e-14)
         assert th == pytest.approx(theta(t), rel=1e-12, abs=1e-14)
         # quad's own error is ~1e-13 here; the plant's Gauss-Legendre rule is exact to ~1e-12
+        quad = scipy.integrate.quad
         assert x == pytest.approx(x0 + quad(lambda s: v(s) * math.cos(theta(s)), 0, t, epsabs=1e-13)[0], abs=1e-9)
         assert y == pytest.approx(y0 + quad(lambda s: v(s) * math.sin(theta(s)), 0, t, epsabs=1e-13)[0], abs=1e-9)
 

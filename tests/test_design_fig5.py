@@ -3,11 +3,11 @@
 import csv
 import math
 
-import control
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq, minimize_scalar
+import scipy  # scipy loads a subpackage at its first use, not when pytest collects this file
+
+# python-control (0.9 s to import) is imported by the tests that use it, not at collection.
 
 from wmr_cosim.core.errors import ParameterError
 from wmr_cosim.design.fig5 import (DESIGN_COLUMNS, beta_grid, design_diagrams, performance_indices, step_indices,
@@ -20,12 +20,14 @@ CASES = [(4.0, 1.0, 1.0), (9.0, 0.5, 2.0), (2.2, 3.0, 0.4), (17.0, 0.2, 5.0)]
 
 
 def frequency_responses(systems, omegas):
+    import control
     return [np.array([complex(control.evalfr(G, 1j * w)) for w in omegas]) for G in systems]
 
 
 @pytest.mark.parametrize("beta, T, k_p", CASES)
 def test_loop_built_from_2_11_12_is_the_printed_13_and_14(beta, T, k_p):
     """feedback(H_C H_p, 1) with the PI tuned by (12) equals the printed (13); H_C H_p equals (14)."""
+    import control
     H0, H = eso_closed_loop(beta, T, k_p)
     for built, printed in ((H, closed_loop_13(beta, T)), (H0, open_loop_14(beta, T))):
         num_b, den_b = (np.ravel(c) for c in control.tfdata(built))
@@ -38,6 +40,7 @@ def test_loop_built_from_2_11_12_is_the_printed_13_and_14(beta, T, k_p):
 @pytest.mark.parametrize("beta", [1.05, 1.5, 2.0, 4.0, 7.3, 12.0, 20.0])
 def test_phase_margin_of_14_is_the_closed_form(beta):
     """phi_r = atan(sqrt(beta)) - atan(1/sqrt(beta)) to 1e-6, crossover at 1/(sqrt(beta) T_sigma)."""
+    import control
     T = 0.7
     gm, pm, wg, wc = control.margin(open_loop_14(beta, T))
     assert abs(pm - phase_margin_closed_form(beta)) < 1e-6
@@ -57,6 +60,7 @@ def test_phase_margin_check_value():
 @pytest.mark.parametrize("beta", [3.0, 4.0, 7.0, 12.0, 19.0])
 def test_filter_16_leaves_no_zero_and_two_real_poles(beta):
     """With (16): H_RF H = 1 / ((1 + sqrt(beta) T s)(1 + (beta - sqrt(beta) - 1) T s))."""
+    import control
     T = 1.3
     H = filtered_closed_loop("16", beta, T)
     # (13) = (1 + beta T s) / ((1 + sqrt(beta) T s)(1 + (beta - sqrt(beta)) T s + beta T^2 s^2)):
@@ -79,6 +83,7 @@ def test_filter_16_leaves_no_zero_and_two_real_poles(beta):
 
 @pytest.mark.parametrize("beta", [2.0, 4.0, 9.0])
 def test_filter_15_removes_the_zero_of_13(beta):
+    import control
     H = filtered_closed_loop("15", beta, 1.0)
     target = control.tf([1.0], [beta**1.5, beta**1.5, beta, 1.0])
     got, want = frequency_responses([H, target], np.geomspace(1e-3, 1e3, 61))
@@ -106,7 +111,8 @@ def step_of_13_by_solve_ivp(beta, kind, t_end):
         z, dz, ddz = x
         return [dz, ddz, (1.0 - z - beta * dz - b32 * ddz) / b32]
 
-    sol = solve_ivp(f, (0, t_end), [0.0, 0.0, 0.0], method="DOP853", rtol=1e-12, atol=1e-14, dense_output=True)
+    sol = scipy.integrate.solve_ivp(f, (0, t_end), [0.0, 0.0, 0.0], method="DOP853", rtol=1e-12, atol=1e-14,
+                                    dense_output=True)
     if kind == "none":
         return lambda t: sol.sol(t)[0] + beta * sol.sol(t)[1]
     return lambda t: sol.sol(t)[0]
@@ -123,6 +129,7 @@ def indices_from_dense(y, t_end, band, dt=2e-4):
 @pytest.mark.parametrize("beta, kind, band", [(4.0, "none", 0.02), (2.0, "none", 0.05), (4.0, "15", 0.02),
                                               (6.0, "15", 0.05), (1.5, "15", 0.02)])
 def test_indices_agree_with_an_independent_simulation_of_13(beta, kind, band):
+    import control
     t_end = 120.0
     y = step_of_13_by_solve_ivp(beta, kind, t_end)
     t = np.linspace(0, 60, 601)
@@ -151,7 +158,7 @@ def test_filter_16_settling_equals_closed_form(beta, band):
     def y(t):
         return 1 - (a * math.exp(-t / a) - b * math.exp(-t / b)) / (a - b)
 
-    t_band = brentq(lambda t: y(t) - (1 - band), 1e-9, 1e3, xtol=1e-13)
+    t_band = scipy.optimize.brentq(lambda t: y(t) - (1 - band), 1e-9, 1e3, xtol=1e-13)
     p = performance_indices(beta, "16", band)
     assert p.settling_time == pytest.approx(t_band, rel=1e-8)
     assert p.first_settling_time == pytest.approx(t_band, rel=1e-8)
@@ -160,6 +167,7 @@ def test_filter_16_settling_equals_closed_form(beta, band):
 
 def test_step_indices_of_a_second_order_system():
     """zeta = 0.5, omega_n = 2: overshoot 100 exp(-pi zeta / sqrt(1 - zeta^2)), peak at pi / omega_d."""
+    import control
     zeta, wn = 0.5, 2.0
     s = step_indices(control.tf([3 * wn**2], [1, 2 * zeta * wn, wn**2]), band=0.05)
     assert s.overshoot_pct == pytest.approx(100 * math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2)), rel=1e-8)
@@ -232,11 +240,11 @@ def indices_closed_form(beta, kind, band):
     out = np.abs(v - 1.0) > band
     i, j = np.flatnonzero(~out)[0], np.flatnonzero(out)[-1]
     off = lambda s: abs(y(s) - 1.0) - band  # noqa: E731
-    t_1 = brentq(off, t[i - 1], t[i], xtol=1e-13)
-    t_s = brentq(off, t[j], t[j + 1], xtol=1e-13)
+    t_1 = scipy.optimize.brentq(off, t[i - 1], t[i], xtol=1e-13)
+    t_s = scipy.optimize.brentq(off, t[j], t[j + 1], xtol=1e-13)
     k = int(np.argmax(v))
-    peak = -minimize_scalar(lambda s: -y(s), bounds=(t[k - 1], t[k + 1]), method="bounded",
-                            options={"xatol": 1e-12}).fun if 0 < k < len(t) - 1 else v[-1]
+    peak = -scipy.optimize.minimize_scalar(lambda s: -y(s), bounds=(t[k - 1], t[k + 1]), method="bounded",
+                                           options={"xatol": 1e-12}).fun if 0 < k < len(t) - 1 else v[-1]
     return max(0.0, 100.0 * (peak - 1.0)), t_s, t_1
 
 

@@ -11,12 +11,11 @@ import math
 import subprocess
 import sys
 
-import control
 import numpy as np
 import pytest
-import scipy.linalg
-import scipy.signal
-from scipy.optimize import brentq, minimize_scalar
+import scipy  # scipy loads a subpackage at its first use, not when pytest collects this file
+
+# python-control (0.9 s to import) is imported by the tests that use it, not at collection.
 
 from wmr_cosim.design.fig5 import performance_indices, step_indices
 from wmr_cosim.design.loops import (filtered_closed_loop, filtered_closed_loop_coefficients, open_loop_14,
@@ -67,6 +66,7 @@ def test_sampled_step_response_is_python_controls(kind, beta):
     """y on a grid of 4001 samples against control.step_response: 1e-12 (the two recurrences differ in
     the order of their sums only; the response is of order 1 and the error grows like log2 N vs N eps).
     (16) exists only for beta > 2.618."""
+    import control
     num, den = filtered_closed_loop_coefficients(kind, beta, 1.0)
     T = np.linspace(0.0, 60.0 * beta, 4001)
     M, z0, c = augmented(*controllable_form(num, den))
@@ -78,6 +78,7 @@ def test_sampled_step_response_is_python_controls(kind, beta):
 def reference_indices(kind, beta, band):
     """The Fig. 5 indices by python-control: its step response on the same grid as the module's,
     the crossings by brentq and the peak by minimize_scalar on y(t) = C expm(M t) of scipy."""
+    import control
     sys = control.ss(filtered_closed_loop(kind, beta, 1.0))
     n = sys.A.shape[0]
     M = np.zeros((n + 1, n + 1))
@@ -95,12 +96,12 @@ def reference_indices(kind, beta, band):
     assert not out[-len(T) // 10:].any()
     off = lambda t: abs(y_exact(t) - final) - band * final  # noqa: E731
     i, j = np.flatnonzero(~out)[0], np.flatnonzero(out)[-1]
-    t_1 = brentq(off, T[i - 1], T[i], xtol=1e-13) if i else 0.0
-    t_s = brentq(off, T[j], T[j + 1], xtol=1e-13)
+    t_1 = scipy.optimize.brentq(off, T[i - 1], T[i], xtol=1e-13) if i else 0.0
+    t_s = scipy.optimize.brentq(off, T[j], T[j + 1], xtol=1e-13)
     k = int(np.argmax(y))
     if 0 < k < len(T) - 1:
-        peak = -minimize_scalar(lambda t: -y_exact(t), bounds=(T[k - 1], T[k + 1]), method="bounded",
-                                options={"xatol": 1e-12}).fun
+        peak = -scipy.optimize.minimize_scalar(lambda t: -y_exact(t), bounds=(T[k - 1], T[k + 1]), method="bounded",
+                                               options={"xatol": 1e-12}).fun
     else:
         peak = y[k]
     overshoot = 100 * (peak - final) / final
@@ -130,6 +131,7 @@ def test_indices_are_python_controls(kind, beta, band):
 
 def test_step_indices_takes_python_control_coefficients_and_matrices():
     """The three forms of a system give the same indices (the same realisation: equal bits)."""
+    import control
     tf = control.tf([2.0, 3.0], [1.0, 1.2, 4.0])
     ss = control.ss(tf)
     by_tf = step_indices(tf, 0.05)
@@ -171,6 +173,7 @@ LOOPS = [NominalLoop(4.0, 1.0, 1.0), NominalLoop(6.0, 0.5, 2.0), NominalLoop(1.5
 def test_sensitivity_responses_are_python_controls(loop, param, input):
     """Every column against control.forced_response of sensitivity_system and of the perturbed (24): 1e-11 of the
     column's largest value (the same recurrence, summed in another order, over 2001 samples)."""
+    import control
     r = sensitivity_response(loop, param, input, points=2001, delta=0.3)
     want = control.forced_response(sensitivity_system(loop, param, input), T=r.time, U=np.ones_like(r.time))
     perturbed = closed_loop_24(loop, **{param: loop.nominal(param) * 1.3})

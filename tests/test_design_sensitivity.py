@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy.linalg import expm
+import scipy  # scipy loads a subpackage at its first use, not when pytest collects this file
 
 from wmr_cosim.core.errors import ParameterError
 from wmr_cosim.design.loops import closed_loop_13, eso_closed_loop
@@ -30,7 +30,7 @@ def exact_step(A, b, t):
     n = A.shape[0]
     M = np.zeros((n + 1, n + 1))
     M[:n, :n], M[:n, n] = A, b
-    E = expm(M * (t[1] - t[0]))
+    E = scipy.linalg.expm(M * (t[1] - t[0]))
     Phi, Gamma = E[:n, :n], E[:n, n]
     x = np.zeros((len(t), n))
     for k in range(1, len(t)):

@@ -2,12 +2,13 @@
 
 from pathlib import Path
 
-from setuptools import find_packages
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_every_folder_with_python_code_is_a_package():
+    from setuptools import find_packages  # 0.2 s: here, not when pytest collects this file
+
     found = set(find_packages(str(ROOT), include=["wmr_cosim*"]))
     folders = {p.parent for p in (ROOT / "wmr_cosim").rglob("*.py") if "__pycache__" not in p.parts}
     expected = {".".join(f.relative_to(ROOT).parts) for f in folders}

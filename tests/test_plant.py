@@ -2,10 +2,11 @@
 
 import math
 
-import control
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+import scipy  # scipy loads a subpackage at its first use, not when pytest collects this file
+
+# python-control (0.9 s to import) is imported by the tests that use it, not at collection.
 
 from wmr_cosim.core.errors import ParameterError
 from wmr_cosim.core.plant import PlantParameters, PlantState, WheeledMobileRobot, plant_derivatives
@@ -21,6 +22,7 @@ def run(params, state, inputs, dt, n):
 @pytest.mark.parametrize("k_p, T_sigma, u", [(1.0, 1.0, 0.3), (2.5, 0.4, -0.7), (0.3, 3.0, 1.1)])
 def test_speed_and_heading_follow_the_transfer_function_of_eq_2(k_p, T_sigma, u):
     """v(t) for a held u1 and theta(t) for a held u2 are the step responses of k_p / (s (1 + T s))."""
+    import control
     params = PlantParameters(k_p, k_p, T_sigma, T_sigma)
     t = np.linspace(0.0, 8.0, 81)
     H = control.tf([k_p], [T_sigma, 1.0, 0.0])
@@ -69,8 +71,8 @@ def test_agrees_with_an_independent_ode_solver():
     params = PlantParameters(1.2, 0.8, 0.6, 1.7)
     state = PlantState(10, 1, 0.36, 0.05, 0.02, -0.3)
     inputs = (0.3, 0.9, -0.05, 0.1)
-    sol = solve_ivp(lambda t, z: plant_derivatives(z, *inputs, params), (0, 7.0), state,
-                    method="DOP853", rtol=1e-12, atol=1e-13)
+    sol = scipy.integrate.solve_ivp(lambda t, z: plant_derivatives(z, *inputs, params), (0, 7.0), state,
+                                    method="DOP853", rtol=1e-12, atol=1e-13)
     s = run(params, state, inputs, 0.7, 10)
     np.testing.assert_allclose(s, sol.y[:, -1], rtol=1e-9, atol=1e-10)
 

@@ -9,9 +9,9 @@ keep no example database, so a run in CI sees the same examples as a run here.
 import math
 
 import numpy as np
+import scipy  # scipy loads a subpackage at its first use, not when pytest collects this file
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from scipy.linalg import expm
 
 from wmr_cosim.core.fuzzy import FuzzyBlock, FuzzyBlockParameters
 from wmr_cosim.core.pifc import MODE_LINEAR, PIFCParameters, PIFuzzyController
@@ -218,7 +218,7 @@ def test_plant_step_equals_n_steps_of_a_nth(params, state, inputs, dt, n):
 def _lag_integrator_exact(y0, rate0, gain_times_input, T, t):
     """y, y' of k/(s (1 + T s)) under a held input, from the state-space form's matrix exponential."""
     M = np.array([[0.0, 1.0, 0.0], [0.0, -1.0 / T, gain_times_input / T], [0.0, 0.0, 0.0]])
-    y, rate, _ = expm(M * t) @ np.array([y0, rate0, 1.0])
+    y, rate, _ = scipy.linalg.expm(M * t) @ np.array([y0, rate0, 1.0])
     return y, rate
 
 
@@ -239,7 +239,7 @@ def test_plant_speed_and_heading_are_the_transfer_function_of_eq_2(params, state
          (theta_max, omega_max)),
     ):
         y_exact, rate_exact = _lag_integrator_exact(y0, rate0, k * u, T, dt)
-        # expm of a matrix of norm up to dt / T = 1e3 keeps ~1e-13 of the result's size
+        # scipy.linalg.expm of a matrix of norm up to dt / T = 1e3 keeps ~1e-13 of the result's size
         assert abs(y - y_exact) <= 1e-10 * y_size + 1e-300
         assert abs(rate - rate_exact) <= 1e-10 * rate_size + 1e-300
 

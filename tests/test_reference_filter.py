@@ -1,9 +1,10 @@
 """Reference filters (15), (16): continuous forms and their exact sampled versions."""
 
 
-import control
 import numpy as np
 import pytest
+
+# python-control (0.9 s to import) is imported by the tests that use it, not when pytest collects this file.
 
 from wmr_cosim.core.errors import ParameterError
 from wmr_cosim.core.reference_filter import (GOLDEN_RATIO_SQUARED, discrete_reference_filter,
@@ -13,6 +14,7 @@ from wmr_cosim.core.reference_filter import (GOLDEN_RATIO_SQUARED, discrete_refe
 @pytest.mark.parametrize("kind, beta, T", [(1, 4.0, 1.0), (2, 4.0, 1.0), (2, 9.0, 0.5), (1, 1.5, 2.0)])
 def test_sampled_filter_equals_zoh_discretisation(kind, beta, T):
     """The filter's response to a held input is that of control.sample_system(..., 'zoh')."""
+    import control
     h = 0.1
     num, den = (reference_filter_15 if kind == 1 else reference_filter_16)(beta, T)
     Hd = control.sample_system(control.tf(num, den), h, method="zoh")

@@ -153,14 +153,14 @@ def test_resume_refuses_another_plan(paper_ssp, tmp_path, capsys):
 def test_ctrl_c_keeps_the_finished_rows_leaves_no_worker_and_resume_finishes_the_same_table(paper_ssp, tmp_path):
     psutil = pytest.importorskip("psutil")
     out = tmp_path / "out"
-    args = ["sweep", str(paper_ssp), "--out", str(out), "--range", "plant.k_p1=0.5:1.5:100", "--stop-time", "1",
+    args = ["sweep", str(paper_ssp), "--out", str(out), "--range", "plant.k_p1=0.5:1.5:40", "--stop-time", "1",
             "--no-plots", "--quiet"]
     process = subprocess.Popen([sys.executable, "-m", "wmr_cosim", *args, "--workers", "1", "--batch", "1"],
                                start_new_session=True,
                                stderr=subprocess.PIPE, text=True)
     csv = out / "sweep.csv"
     deadline = time.monotonic() + 60
-    while not (csv.is_file() and csv.read_text().count("\n") > 8) and time.monotonic() < deadline:
+    while not (csv.is_file() and csv.read_text().count("\n") > 3) and time.monotonic() < deadline:  # 3 rows
         time.sleep(0.05)
     children = psutil.Process(process.pid).children(recursive=True)
     assert children  # the worker process, at least
@@ -172,12 +172,12 @@ def test_ctrl_c_keeps_the_finished_rows_leaves_no_worker_and_resume_finishes_the
     gone, alive = psutil.wait_procs(children, timeout=10)
     assert not alive
     kept = read_sweep_csv(csv)
-    assert 8 <= len(kept) < 100 and list(kept.index) == sorted(kept.index)
+    assert 3 <= len(kept) < 40 and list(kept.index) == sorted(kept.index)
     assert main([*args, "--resume", "--scheduler", "synchronous"]) == 0
     whole = read_sweep_csv(csv)
-    assert len(whole) == 100
+    assert len(whole) == 40
     assert whole.loc[kept.index].equals(kept)
-    fresh = sweep(paper_ssp, ranges=["plant.k_p1=0.5:1.5:100"], stop_time=1.0, scheduler="synchronous")
+    fresh = sweep(paper_ssp, ranges=["plant.k_p1=0.5:1.5:40"], stop_time=1.0, scheduler="synchronous")
     assert whole.equals(fresh)
 
 

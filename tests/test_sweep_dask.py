@@ -6,6 +6,7 @@ a process that ran FMUs and held a Dask client aborted at exit now and then (in 
 library's exit handler, the README's known defect), and this one runs FMUs.
 """
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -16,7 +17,8 @@ import pytest
 from wmr_cosim.cli import main
 from wmr_cosim.sweep import read_sweep_csv, sweep
 
-pytest.importorskip("distributed")
+# distributed (0.3 s to import) is looked for, not imported, when pytest collects this file
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("distributed") is None, reason="distributed is not installed")
 
 SESSION = Path(__file__).resolve().parent / "sweep_dask_session.py"
 SHORT = 5.0  # s of the paper case: the robot is under way, both loops act
