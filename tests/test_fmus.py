@@ -286,6 +286,39 @@ def test_a_build_of_the_same_sources_is_the_same_fmu_identity_and_compiles_no_lo
     assert validate_fmu(str(second)) == []
 
 
+def test_the_loaders_code_is_compiled_once_and_each_fmu_links_its_table_to_it(tmp_path, monkeypatch):
+    """One compilation of the loader's code for all FMUs of a cache: a second FMU's loader is its table
+    linked with that object (one compiler run, no -c), and it still refuses another FMU's GUID."""
+    from wmr_cosim.components import loader
+
+    if loader.loader_plan().problem is not None:
+        pytest.skip(f"no loader is built here: {loader.loader_plan().problem}")
+    monkeypatch.setenv("WMR_COSIM_CACHE", str(tmp_path / "cache"))
+    disturbance = build_fmu("disturbance", tmp_path).path
+    cache = tmp_path / "cache" / "loaders"
+    assert len(list(cache.glob("*.o"))) == 1 and len(list(cache.glob("*.so"))) == 1
+    calls = []
+    real_run = loader.subprocess.run
+    monkeypatch.setattr(loader.subprocess, "run", lambda command, **k: calls.append(command) or real_run(command, **k))
+    plant = build_fmu("plant", tmp_path).path
+    assert len(calls) == 1 and "-c" not in calls[0] and "-shared" in calls[0], calls
+    assert len(list(cache.glob("*.o"))) == 1 and len(list(cache.glob("*.so"))) == 2
+    assert validate_fmu(str(plant)) == [] and validate_fmu(str(disturbance)) == []
+    with zipfile.ZipFile(plant) as z:
+        binary = z.read("binaries/linux64/wmr_plant.so")
+    assert read_model_description(str(plant)).guid.encode() in binary  # its own table, not the first one's
+    assert read_model_description(str(disturbance)).guid.encode() not in binary
+
+
+def test_a_compiler_that_fails_is_named_with_its_status(tmp_path, monkeypatch):
+    from wmr_cosim.components import loader
+
+    monkeypatch.setenv("WMR_COSIM_CACHE", str(tmp_path / "cache"))
+    plan = loader.LoaderPlan("/bin/false", "/nowhere/libpython3.11.so.1.0", "libpython3.11.so.1.0", None)
+    with pytest.raises(RuntimeError, match=r"^compiling the FMU loader failed: /bin/false exited with status 1$"):
+        loader.compile_loader("wmr_plant", [(0, "x", "Real", "output")], tmp_path / "wmr_plant.so", plan, tmp_path, "g")
+
+
 def test_large_finite_inputs_are_not_mistaken_for_non_finite(fmu_dir, host):
     s = host.instantiate(fmu_path(fmu_dir, "pifc"), "C-1")
     set_(s, r=1.5e308, y=-1.5e308)  # finite, though their difference is not

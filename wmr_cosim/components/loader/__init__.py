@@ -1,8 +1,9 @@
-"""The FMUs' own binary: ``fmi2_loader.c`` (FMI 2.0) or ``fmi3_loader.c`` (FMI 3.0), compiled per FMU at build time.
+"""The FMUs' own binary: ``fmi2_loader.c`` (FMI 2.0) or ``fmi3_loader.c`` (FMI 3.0), compiled
+once and linked with each FMU's generated table at build time.
 
-Both include ``table.h`` (the generated table), ``python_host.h`` (bringing the interpreter,
-opening pythonfmu's library) and ``instances.h`` (an instance's phase, refusals, the check of
-value references).  What follows
+Both include ``table.h`` (the declarations of the FMU's table, which each FMU's ``wmr_table.c``
+defines), ``python_host.h`` (bringing the interpreter, opening pythonfmu's library) and
+``instances.h`` (an instance's phase, refusals, the check of value references).  What follows
 says it for FMI 2.0; the FMI 3.0 loader does the same with FMI 3.0's calls, at
 ``binaries/x86_64-linux/<model>.so``, and also hands the start time to the slave (pythonfmu3
 drops it; see its header).
@@ -101,7 +102,7 @@ def _c_string(text):
 
 
 def _table(model_identifier, variables, plan, guid):
-    """The generated header: names, the GUID and the variables by value reference."""
+    """The generated C source of table.h's definitions: names, the GUID and the variables by value reference."""
     codes = {"input": "i", "output": "o", "parameter": "p", "calculatedParameter": "c", "independent": "t"}
     types = {"Real": "R", "Integer": "I"}
     by_vr = sorted(variables, key=lambda v: v[0])
@@ -110,15 +111,14 @@ def _table(model_identifier, variables, plan, guid):
     rows = ",\n".join(f"    {{{_c_string(name)}, '{types.get(t, '?')}', '{codes.get(c, 'l')}'}}"
                        for _, name, t, c in by_vr)
     return (
-        f"#define WMR_MODEL_NAME {_c_string(model_identifier)}\n"
-        f"#define WMR_GUID {_c_string(guid)}\n"
-        f"#define WMR_REAL_LIBRARY {_c_string(real_library_name(model_identifier))}\n"
-        f"#define WMR_LIBPYTHON {_c_string(plan.libpython)}\n"
-        f"#define WMR_LIBPYTHON_SONAME {_c_string(plan.soname)}\n"
-        f"#define WMR_REFUSAL_VR {REFUSAL_VR}u\n"
-        f"#define WMR_START_TIME_VR {START_TIME_VR}u\n"
-        f"#define WMR_STOP_TIME_VR {STOP_TIME_VR}u\n"
-        f"static const wmr_variable WMR_VARIABLES[] = {{\n{rows}\n}};\n"
+        '#include "table.h"\n\n'
+        f"const char WMR_MODEL_NAME[] = {_c_string(model_identifier)};\n"
+        f"const char WMR_GUID[] = {_c_string(guid)};\n"
+        f"const char WMR_REAL_LIBRARY[] = {_c_string(real_library_name(model_identifier))};\n"
+        f"const char WMR_LIBPYTHON[] = {_c_string(plan.libpython)};\n"
+        f"const char WMR_LIBPYTHON_SONAME[] = {_c_string(plan.soname)};\n"
+        f"const wmr_variable WMR_VARIABLES[] = {{\n{rows}\n}};\n"
+        "const unsigned WMR_N_VARIABLES = sizeof WMR_VARIABLES / sizeof WMR_VARIABLES[0];\n"
     )
 
 
@@ -129,8 +129,59 @@ def fmi_headers():
     return Path(fmpy.__file__).resolve().parent / "c-code"
 
 
-_FLAGS = ("-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-format-truncation",
-          "-Wno-unused-parameter", "-fvisibility=hidden", "-Wl,-z,nodelete")
+_FLAGS = ("-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-format-truncation", "-Wno-unused-parameter",
+          "-fvisibility=hidden")
+# The value references every FMU reserves (fmu_slave), given to the loader's compilation
+_CONSTANTS = (f"-DWMR_REFUSAL_VR={REFUSAL_VR}u", f"-DWMR_START_TIME_VR={START_TIME_VR}u",
+              f"-DWMR_STOP_TIME_VR={STOP_TIME_VR}u")
+_LINK = ("-shared", "-Wl,-z,nodelete")
+_LIBRARIES = ("-ldl", "-lpthread", "-lm")
+
+
+def _digest(*parts):
+    import hashlib
+
+    headers = sorted(fmi_headers().glob("*.h"))
+    return hashlib.sha256("\0".join(parts).encode() + b"".join(h.read_bytes() for h in headers)).hexdigest()[:32]
+
+
+def _run_compiler(command, what):
+    result = subprocess.run(command, capture_output=True, text=True)
+    if result.returncode != 0:
+        said = result.stderr.strip() or result.stdout.strip() or f"{command[0]} exited with status {result.returncode}"
+        raise RuntimeError(f"{what} failed: {said}")
+
+
+def _keep(built, cached):
+    """A copy of ``built`` in the user's cache as ``cached``, written whole under a temporary name
+    and then renamed (processes side by side share the cache); without a cache, nothing."""
+    from ...cache import prune
+
+    try:
+        cached.parent.mkdir(parents=True, exist_ok=True)
+        partial = cached.with_name(f".{cached.name}.{os.getpid()}.part")
+        shutil.copyfile(built, partial)
+        os.replace(partial, cached)
+        prune(cached.parent)
+    except OSError:
+        pass  # no cache: the next build compiles again
+
+
+def _loader_object(plan, work_dir):
+    """The loader's code (``plan.source`` and the headers it includes) compiled to an object file, once
+    per source, compiler and flags for every FMU: each FMU's loader is its table linked with it."""
+    from ...cache import cache_dir
+
+    flags = (*_FLAGS, *_CONSTANTS)
+    cached = cache_dir("loaders", f"{_digest(plan.fingerprint(), *flags)}.o")
+    if cached.is_file():
+        os.utime(cached)  # used: kept by prune
+        return cached
+    built = Path(work_dir) / f"{plan.source.stem}.o"
+    _run_compiler([plan.compiler, "-c", *flags, f"-I{fmi_headers()}", "-o", str(built), str(plan.source)],
+                  "compiling the FMU loader")
+    _keep(built, cached)
+    return built
 
 
 def compile_loader(model_identifier, variables, out_path, plan, work_dir, guid):
@@ -138,40 +189,27 @@ def compile_loader(model_identifier, variables, out_path, plan, work_dir, guid):
 
     ``variables`` holds ``(valueReference, name, type, causality)`` of every model variable;
     ``guid`` is the ``guid`` of its model description, the only one ``fmi2Instantiate`` accepts.
-    A loader compiled before from the same sources, table and compiler is taken from the user's
-    cache (``loaders/``, named by their digest) instead: a build of unchanged FMUs in another folder,
-    or by another process, costs no compiler run (a quarter of a second per FMU).
+    The loader's code is compiled once (:func:`_loader_object`, a fifth of a second) and linked with
+    the FMU's generated table (a fortieth).  A loader made before from the same sources, table and
+    compiler is taken from the user's cache (``loaders/``, named by their digest) instead: a build of
+    unchanged FMUs in another folder, or by another process, runs no compiler at all.
     Raises :class:`RuntimeError` with the compiler's message when compiling fails.
     """
-    import hashlib
-
-    from ...cache import cache_dir, prune
+    from ...cache import cache_dir
 
     work_dir = Path(work_dir)
-    table = work_dir / "wmr_table.h"
     if not guid or any(ord(c) < 0x20 or ord(c) > 0x7E for c in guid):
         raise ValueError(f"{model_identifier}: the GUID {guid!r} is not printable ASCII")
     text = _table(model_identifier, variables, plan, guid)
-    headers = sorted(fmi_headers().glob("*.h"))
-    digest = hashlib.sha256("\0".join([plan.fingerprint(), text, *_FLAGS]).encode()
-                            + b"".join(h.read_bytes() for h in headers)).hexdigest()[:32]
-    cached = cache_dir("loaders", f"{digest}.so")
+    cached = cache_dir("loaders", f"{_digest(plan.fingerprint(), text, *_FLAGS, *_CONSTANTS, *_LINK)}.so")
     if cached.is_file():
         shutil.copyfile(cached, out_path)
         os.utime(cached)  # used: kept by prune
         return out_path
+    code = _loader_object(plan, work_dir)
+    table = work_dir / "wmr_table.c"
     table.write_text(text)
-    command = [plan.compiler, *_FLAGS, f"-I{fmi_headers()}", f"-I{work_dir}", '-DWMR_TABLE="wmr_table.h"',
-               "-o", str(out_path), str(plan.source), "-ldl", "-lpthread", "-lm"]
-    result = subprocess.run(command, capture_output=True, text=True)
-    if result.returncode != 0:
-        raise RuntimeError(f"compiling the FMU loader failed: {result.stderr.strip() or result.stdout.strip()}")
-    try:  # written whole under a temporary name, then renamed: processes side by side share the cache
-        cached.parent.mkdir(parents=True, exist_ok=True)
-        partial = cached.with_name(f".{cached.name}.{os.getpid()}.part")
-        shutil.copyfile(out_path, partial)
-        os.replace(partial, cached)
-        prune(cached.parent)
-    except OSError:
-        pass  # no cache: the next build compiles again
+    _run_compiler([plan.compiler, *_LINK, *_FLAGS, f"-I{SOURCE.parent}", "-o", str(out_path), str(table), str(code),
+                   *_LIBRARIES], "linking the FMU loader")
+    _keep(out_path, cached)
     return out_path

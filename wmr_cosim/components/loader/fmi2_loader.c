@@ -29,7 +29,7 @@
  *  - is never unloaded (-z nodelete), nor is pythonfmu's library or libpython: unloading them
  *    corrupts the heap of the process.
  *
- * Compiled per FMU by wmr_cosim.components.loader with -DWMR_TABLE="<generated header>".
+ * Compiled once by wmr_cosim.components.loader, and linked with each FMU's generated table (table.h).
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>

@@ -29,7 +29,7 @@
  *  - after fmi3Fatal, frees nothing in fmi3FreeInstance;
  *  - is never unloaded (-z nodelete), nor is pythonfmu3's library or libpython.
  *
- * Compiled per FMU by wmr_cosim.components.loader with -DWMR_TABLE="<generated header>".
+ * Compiled once by wmr_cosim.components.loader, and linked with each FMU's generated table (table.h).
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
