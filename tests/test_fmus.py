@@ -1,9 +1,11 @@
 """The four FMUs as built by pythonfmu and loaded by fmpy: validity, numbers, independence, errors."""
 
 import math
+import os
 import subprocess
 import sys
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -317,6 +319,55 @@ def test_a_compiler_that_fails_is_named_with_its_status(tmp_path, monkeypatch):
     plan = loader.LoaderPlan("/bin/false", "/nowhere/libpython3.11.so.1.0", "libpython3.11.so.1.0", None)
     with pytest.raises(RuntimeError, match=r"^compiling the FMU loader failed: /bin/false exited with status 1$"):
         loader.compile_loader("wmr_plant", [(0, "x", "Real", "output")], tmp_path / "wmr_plant.so", plan, tmp_path, "g")
+
+
+@pytest.mark.parametrize("then", ["kept", "removed"])
+def test_a_build_after_running_fmus_in_the_same_process_is_a_whole_fmu(paper_ssp, tmp_path, then):
+    """Running an FMU puts its resources folder, with its own copy of pythonfmu (no binaries), first in
+    sys.path, and that copy took the name pythonfmu: a build afterwards wrote an FMU without binaries
+    (the folder kept) or failed with "No module named 'pythonfmu.builder'" (the folder removed).
+    In a fresh process, as a notebook would: run the paper case, maybe clear the cache, build, run again."""
+    script = f"""
+import shutil, sys, os
+import numpy as np
+from wmr_cosim.orchestrator import simulate_ssp
+before = simulate_ssp({str(paper_ssp)!r}, stop_time=0.5)
+import pythonfmu
+assert "resources" in pythonfmu.__file__, pythonfmu.__file__  # the FMU's copy, as before the build
+if {then!r} == "removed":
+    shutil.rmtree(os.environ["WMR_COSIM_CACHE"])
+from wmr_cosim.components.build import build_fmu
+print(build_fmu("disturbance", {str(tmp_path / "out")!r}).path)
+print(sys.modules["pythonfmu"].__file__)
+after = simulate_ssp({str(paper_ssp)!r}, stop_time=0.5)  # the FMUs that ran before still run, the same
+np.testing.assert_array_equal(after.table, before.table)
+"""
+    env = {**os.environ, "WMR_COSIM_CACHE": str(tmp_path / "cache")}
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    fmu, used = done.stdout.split()
+    assert "resources" not in used  # the installed pythonfmu built it
+    assert validate_fmu(fmu) == []
+    with zipfile.ZipFile(fmu) as z:
+        names = z.namelist()
+    assert {"binaries/linux64/wmr_disturbance.so", "binaries/linux64/wmr_disturbance_pythonfmu.so"} <= set(names)
+
+
+def test_a_pythonfmu_without_binaries_is_never_the_builder(monkeypatch, tmp_path):
+    """The check itself: a pythonfmu package in sys.modules without resources/binaries is replaced by the
+    installed one, and an FMU whose builder wrote no binary is refused by name."""
+    from types import ModuleType
+
+    from wmr_cosim.components import build
+
+    (tmp_path / "pythonfmu").mkdir()
+    (tmp_path / "pythonfmu" / "__init__.py").write_text("")
+    copy = ModuleType("pythonfmu")
+    copy.__file__ = str(tmp_path / "pythonfmu" / "__init__.py")
+    monkeypatch.setitem(sys.modules, "pythonfmu", copy)
+    module, name = build._library(2)
+    assert module is not copy and name == "pythonfmu" and sys.modules["pythonfmu"] is module
+    assert (Path(module.__file__).parent / "resources" / "binaries").is_dir()
 
 
 def test_large_finite_inputs_are_not_mistaken_for_non_finite(fmu_dir, host):

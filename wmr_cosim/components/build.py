@@ -86,14 +86,47 @@ def _options(component, fmi=2):
 
 
 def _library(fmi):
-    """The pythonfmu of FMI version ``fmi``: (module, name)."""
-    if fmi == 2:
-        import pythonfmu
+    """The pythonfmu of FMI version ``fmi`` as installed, the one that builds: (module, name).
 
-        return pythonfmu, "pythonfmu"
-    import pythonfmu3
+    A process that ran pythonfmu FMUs may hold, under the same name, the copy of the package that
+    one of them carries in its resources folder (pythonfmu's library puts that folder first in
+    ``sys.path`` when it instantiates the FMU).  That copy has no binaries to put into an FMU, and
+    its folder may be gone: it is set aside for the installed package, which every FMU loaded
+    after it runs on too (FMUs share one module table per process).
+    """
+    import importlib
 
-    return pythonfmu3, "pythonfmu3"
+    name = "pythonfmu" if fmi == 2 else "pythonfmu3"
+    module = sys.modules.get(name) or importlib.import_module(name)
+    if not _builds(module):
+        module = _import_installed(name)
+    return module, name
+
+
+def _builds(module):
+    """Whether the pythonfmu package ``module`` has the binaries its builder copies into an FMU."""
+    return (Path(module.__file__).parent / "resources" / "binaries").is_dir()
+
+
+def _import_installed(name):
+    """Import the installed distribution of the package ``name`` in place of the one in ``sys.modules``."""
+    from importlib import machinery, metadata, util
+
+    try:
+        location = metadata.distribution(name).locate_file("")
+    except metadata.PackageNotFoundError:
+        raise ImportError(f"{name} is not installed: it builds the FMUs") from None
+    spec = machinery.PathFinder.find_spec(name, [str(location)])
+    if spec is None:
+        raise ImportError(f"{name} is not installed in {location}: it builds the FMUs")
+    for key in [k for k in sys.modules if k == name or k.startswith(f"{name}.")]:
+        del sys.modules[key]
+    module = util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    if not _builds(module):
+        raise ImportError(f"{name} in {location} has no binaries to build FMUs with")
+    return module
 
 
 @dataclass(frozen=True)
@@ -240,16 +273,25 @@ def _documentation(component, doc_dir):
 
 @contextlib.contextmanager
 def _isolated_imports(component, fingerprint):
-    """pythonfmu imports the staged slave to describe it: undo its traces afterwards."""
+    """pythonfmu imports the staged slave to describe it: undo its traces afterwards.
+
+    An FMU of the same content that runs in this process holds the same module names: its modules
+    are set aside while the staged ones are imported, and put back afterwards (its later instances
+    import them by name)."""
     before_path = list(sys.path)
     entry, package = _entry_module_name(component, fingerprint), _runtime_package(component, fingerprint)
+
+    def ours():
+        return [name for name in sys.modules if name == entry or name.split(".")[0] == package]
+
+    running = {name: sys.modules.pop(name) for name in ours()}
     try:
         yield
     finally:
         sys.path[:] = before_path
-        for name in list(sys.modules):
-            if name == entry or name.split(".")[0] == package:
-                del sys.modules[name]
+        for name in ours():
+            del sys.modules[name]
+        sys.modules.update(running)
 
 
 def build_fmu(name, out_dir, force=False, fmi=2):
@@ -293,6 +335,9 @@ def build_fmu(name, out_dir, force=False, fmi=2):
             partial = dest / target.name
         with zipfile.ZipFile(partial) as z:
             root = ET.fromstring(z.read("modelDescription.xml"))
+            binary = f"binaries/{loader.PLATFORM_FOLDERS[fmi]}/{root.find('CoSimulation').get('modelIdentifier')}.so"
+            if binary not in z.namelist():
+                raise RuntimeError(f"{target.name}: {FmuBuilder.__module__} built it without {binary}")
         guid = root.get("guid" if fmi == 2 else "instantiationToken")
         if plan.problem is None:
             # pythonfmu draws a new GUID at every build; the loader's copy takes one named by the content

@@ -168,7 +168,10 @@ def _fmu_member(name):
 
 
 def _unpack_root():
-    """Where FMUs are unpacked: the user's cache (shared by all processes), else a folder of this process."""
+    """Where FMUs are unpacked: the user's cache (shared by all processes), else a folder of this process;
+    made again if it was removed since."""
+    if _ROOT and not _ROOT[0].is_dir():
+        _ROOT.clear()
     if not _ROOT:
         root = cache_dir("fmus")
         try:
@@ -189,13 +192,14 @@ def extracted_fmu(fmu_path, limits=None, label=None):
     Unpacked by :func:`wmr_cosim.archive.safe_unpack` within ``limits`` (messages name the
     FMU as ``label``, default its path) into the user's cache (:mod:`wmr_cosim.cache`),
     under the digest of the FMU's bytes, its Python compiled there: later processes reuse the
-    folder and the bytecode.  A failed unpacking leaves nothing behind.
+    folder and the bytecode, and later runs of this process too while the folder is there (it
+    is unpacked again if the cache was removed meanwhile).  A failed unpacking leaves nothing behind.
     """
     with open(fmu_path, "rb") as f:
         digest = hashlib.file_digest(f, "sha256").hexdigest()
     with _EXTRACT_LOCK:
         folder = _EXTRACTED.get(digest)
-        if folder is None:
+        if folder is None or not os.path.isdir(folder):  # the cache may be cleared while a process lives
             root = _unpack_root()
             target = root / digest[:32]
             if not target.is_dir():
