@@ -306,12 +306,12 @@ def recorded_animation(result, tmp_path, frames):
 
 
 def test_the_animation_shows_the_scene_in_metres_with_its_clock_in_a_corner(tmp_path):
-    # the robot at y = -2: x 1 ... 10, y -2 ... 11, 8 % of 13 m around (the limits hold the robot, the people
-    # and the scene, not the reference, here out to x = 14)
+    # the robot at y = -2, the reference out to x = 14: x 1 ... 14, y -2 ... 11, 8 % of 13 m around (the limits
+    # hold the reference, the robot, the people and the scene, as in Figs. 7 and 8: the reference is not cut off)
     shown = recorded_animation(made_up_run(x_r_end=14.0, robot=(10.0, -2.0)), tmp_path, frames=5)
     assert tuple(shown.fig.get_size_inches()) == (5.6, 5.6)
     ax = the_axes(shown.fig)
-    assert ax.get_xlim() == pytest.approx((1.0 - 1.04, 10.0 + 1.04), abs=1e-12)
+    assert ax.get_xlim() == pytest.approx((1.0 - 1.04, 14.0 + 1.04), abs=1e-12)
     assert ax.get_ylim() == pytest.approx((-2.0 - 1.04, 11.0 + 1.04), abs=1e-12)
     assert (ax.get_xlabel(), ax.get_ylabel(), ax.get_aspect()) == ("x [m]", "y [m]", 1.0)
     reference = ax.get_lines()[0]

@@ -195,7 +195,7 @@ def write_animation(result, path, frames=120, fps=12):
         x_r, y_r = result.signal(f"{planner_name}.x_r"), result.signal(f"{planner_name}.y_r")
         ax.plot(x_r, y_r, "k:", lw=1.0)
         _scene(ax, planner)
-        (x0, x1), (y0, y1) = _limits(planner, (x, y), *[(px, py) for _, px, py in people])
+        (x0, x1), (y0, y1) = _limits(planner, (x_r, y_r), (x, y), *[(px, py) for _, px, py in people])
         ax.set(xlim=(x0, x1), ylim=(y0, y1), aspect="equal", xlabel="x [m]", ylabel="y [m]")
     trail, = ax.plot([], [], "b-", lw=1.0)
     robot, = ax.plot([], [], "bo", ms=7)
