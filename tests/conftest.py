@@ -221,9 +221,10 @@ def set_(slave, **values):
     slave.setReal([slave.vr[n] for n in values], list(values.values()))
 
 
-# A process that ran pythonfmu FMUs aborts at exit now and then, in native exit handlers after
-# Python's own (README, the known defect under "Using the FMUs in another tool"); the command line ends with os._exit for that reason
-# (wmr_cosim.cli.console).  The test process does the same once pytest is done, keeping its status.
+# A process that ran pythonfmu FMUs aborted at exit now and then, in native exit handlers after
+# Python's own: pythonfmu's library releases its state twice at exit, which the FMUs' loader now
+# prevents (README, "Aborts at exit"; FMUs built without a loader keep it).  The command line ends
+# with os._exit (wmr_cosim.cli.console); the test process does the same once pytest is done, keeping its status.
 _EXIT_STATUS = []
 
 

@@ -12,8 +12,9 @@ prints one JSON object:
 * ``cli``: ``wmr-cosim sweep --scheduler ADDRESS`` against this cluster: exit status and stderr.
 
 Then it ends with ``os._exit``, as the ``wmr-cosim`` command does: a process that ran FMUs and
-a Dask client aborted at exit now and then in a native library's exit handler (the README's
-known defect), and that must not be the test's process.
+a Dask client aborted at exit now and then in a native library's exit handler (pythonfmu's second
+release of its state, which the FMUs' loader now prevents: README, "Aborts at exit"), and that
+must not be the test's process.
 """
 
 import contextlib

@@ -25,6 +25,8 @@ from wmr_cosim.components.build import fmu_path
 from wmr_cosim.core import paper_case
 
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
+EXIT_CHECK_SOURCE = Path(__file__).parent / "c_host" / "exit_check.c"
+STATE_SYMBOL = "_ZN12_GLOBAL__N_17pyStateE"  # pythonfmu's (anonymous namespace)::pyState
 # Only what a shell needs: no LD_PRELOAD, no LD_LIBRARY_PATH, no PYTHON* variables.
 CLEAN_ENV = {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8"}
 
@@ -181,3 +183,25 @@ def test_without_any_python_the_fmu_says_what_it_needs(c_host, unpack, tmp_path)
     done = run_host(c_host, plant, 0.1, 2, ("x",), ramps={"u1": (0.0, 0.0), "u2": (0.0, 0.0)},
                     env={**CLEAN_ENV, "WMR_COSIM_LIBPYTHON": str(shared)})
     assert table(done)[-1, 1] == pytest.approx(paper_case.START[0])
+
+
+def test_at_exit_pythonfmus_state_is_released_once_before_its_library_releases_it_again(unpack, tmp_path):
+    """The heap corruption behind the aborts at exit ("corrupted double-linked list", now and then, in
+    processes that had made an instance): pythonfmu's library destroys its static std::shared_ptr in
+    an exit handler and later assigns nullptr to the destroyed pointer in its destructor function,
+    a second release of freed memory (valgrind: an invalid read in finalizePythonInterpreter, 8 bytes
+    into a freed block of 128).  The loader releases the state first, from an exit handler of its own:
+    the C host looks at the pointer after every exit handler and before the destructor functions."""
+    host = compile_host(EXIT_CHECK_SOURCE, tmp_path / "exit_check")
+    plant = unpack("plant")
+    nm = shutil.which("nm")
+    if nm is None:
+        pytest.skip("no nm (Debian: binutils) to read the symbol table of pythonfmu's library")
+    real = plant.dir / "binaries" / "linux64" / "wmr_plant_pythonfmu.so"
+    symbols = subprocess.run([nm, "--defined-only", str(real)], capture_output=True, text=True, check=True).stdout
+    offsets = [line.split()[0] for line in symbols.splitlines() if line.endswith(f" {STATE_SYMBOL}")]
+    assert len(offsets) == 1, f"pythonfmu's library has no {STATE_SYMBOL}: its state is kept otherwise now"
+    done = subprocess.run([str(host), str(plant.dir), "wmr_plant", plant.md.guid, f"0x{offsets[0]}"],
+                          capture_output=True, text=True, env=CLEAN_ENV, timeout=60)
+    assert (done.returncode, done.stdout) == (0, "released\n"), done.stderr
+

@@ -25,8 +25,9 @@ def fmpy_simulate(fmu, tmp_path):
 
     In this process, not in a new one: an ``fmpy simulate`` process of its own was seen to abort
     at exit ("corrupted double-linked list" in libgfortran's or OpenBLAS's exit handlers) after
-    writing complete results, in up to half the runs under pytest and in none of 60 from a shell;
-    that defect is beyond what this test checks, and is recorded in the README.
+    writing complete results, in up to half the runs under pytest and in none of 60 from a shell
+    (pythonfmu's library releasing its state twice at exit, which the FMUs' loader now prevents:
+    README, "Aborts at exit", and its test in test_c_host.py).
     """
     from fmpy.cli import main
 

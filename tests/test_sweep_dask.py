@@ -3,7 +3,8 @@
 The cluster (two worker processes, one thread each, as ``wmr-cosim sweep --workers 2`` starts
 them) lives in a process of its own, ``tests/sweep_dask_session.py``, run once for the module:
 a process that ran FMUs and held a Dask client aborted at exit now and then (in a native
-library's exit handler, the README's known defect), and this one runs FMUs.
+library's exit handler: pythonfmu's second release of its state, README "Aborts at exit"), and
+this one runs FMUs.
 """
 
 import importlib.util

@@ -11,8 +11,8 @@ import os
 __version__ = "0.1.0"
 
 # One BLAS thread unless the user chose otherwise (before numpy is imported, which starts
-# OpenBLAS's pool). Nothing here does linear algebra large enough to gain from a pool, and
-# a Python process that had run pythonfmu FMUs aborted at exit in about one run in ten
-# ("corrupted double-linked list", "corrupted unsorted chunks") while OpenBLAS joined its
-# threads and glibc freed their cached stacks; with no pool: none in 45 runs.
+# OpenBLAS's pool). Nothing here does linear algebra large enough to gain from a pool.  (A
+# process that had run pythonfmu FMUs aborted at exit now and then while OpenBLAS joined its
+# threads: the heap had been corrupted before, by pythonfmu's library releasing its state twice
+# at exit, which the FMUs' loader now prevents; README, "Aborts at exit".)
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")

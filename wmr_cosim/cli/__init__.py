@@ -93,9 +93,10 @@ def console():
     Once everything is written, the exit handlers run (temporary folders go) and the streams
     are flushed; then the process ends with ``os._exit``.  A normal interpreter exit would
     also run the finalizers of the native libraries loaded (OpenBLAS's thread pool, the
-    FMUs' pythonfmu library), and OpenBLAS's shutdown aborted the process in about one run
-    in three on a terminal ("corrupted double-linked list" while it joins its threads),
-    after the run had succeeded.
+    FMUs' pythonfmu library), which the results do not need: the process once aborted
+    there in about one run in three on a terminal ("corrupted double-linked list"), after the
+    run had succeeded, from pythonfmu's library releasing its state twice at exit.  The FMUs'
+    loader now prevents that (README, "Aborts at exit"); an FMU built without a loader does not.
     """
     status = main()
     try:

@@ -27,7 +27,9 @@
  *  - after fmi2Fatal, frees nothing in fmi2FreeInstance (pythonfmu has already released the
  *    instance's Python objects and would release them again);
  *  - is never unloaded (-z nodelete), nor is pythonfmu's library or libpython: unloading them
- *    corrupts the heap of the process.
+ *    corrupts the heap of the process;
+ *  - releases pythonfmu's interpreter state from an exit handler of its own, before pythonfmu's
+ *    library would release it twice (python_host.h).
  *
  * Compiled once by wmr_cosim.components.loader, and linked with each FMU's generated table (table.h).
  */

@@ -27,7 +27,9 @@
  *  - always passes warnings and errors to the host's logger, the rest only with logging on; FMI 3.0
  *    messages are plain text, passed on as they are;
  *  - after fmi3Fatal, frees nothing in fmi3FreeInstance;
- *  - is never unloaded (-z nodelete), nor is pythonfmu3's library or libpython.
+ *  - is never unloaded (-z nodelete), nor is pythonfmu3's library or libpython;
+ *  - releases pythonfmu3's interpreter state from an exit handler of its own, before pythonfmu3's
+ *    library would release it twice (python_host.h).
  *
  * Compiled once by wmr_cosim.components.loader, and linked with each FMU's generated table (table.h).
  */

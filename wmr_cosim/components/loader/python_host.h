@@ -139,11 +139,28 @@ static void *open_real_library(char *path, size_t size) {
     return handle;
 }
 
+/* pythonfmu's library (pythonfmu 0.7's and pythonfmu3's alike) keeps its interpreter state in a
+ * static std::shared_ptr.  At exit C++ destroys that pointer (an exit handler the library registers
+ * when it is loaded), and then the library's destructor function, finalizePythonInterpreter (run by
+ * _dl_fini), assigns nullptr to the destroyed pointer: a second release, which reads and decrements
+ * the freed control block, in the middle of a block malloc has taken back.  The heap of every process
+ * that made an instance was corrupted so at exit, and a later exit handler aborted now and then
+ * ("corrupted double-linked list").  Calling finalizePythonInterpreter from an exit handler registered
+ * after the library is loaded (exit handlers run last registered first) releases the state once,
+ * before either of the two: both then find an empty pointer. */
+static void (*release_real_state)(void);
+
+static void release_python_state(void) {
+    if (release_real_state) release_real_state();
+}
+
 /* pthread_once's function: the interpreter, the real library and its functions, or load_error. */
 static void load(void) {
     char path[4096];
     void *handle = open_real_library(path, sizeof path);
     if (!handle) return;
+    release_real_state = (void (*)(void))dlsym(handle, "finalizePythonInterpreter");
+    if (release_real_state) atexit(release_python_state);
 #define RESOLVE(type, name)                                                                  \
     real.name = (type *)dlsym(handle, #name);                                                \
     if (!real.name) {                                                                        \
