@@ -224,7 +224,9 @@ def set_(slave, **values):
 # A process that ran pythonfmu FMUs aborted at exit now and then, in native exit handlers after
 # Python's own: pythonfmu's library releases its state twice at exit, which the FMUs' loader now
 # prevents (README, "Aborts at exit"; FMUs built without a loader keep it).  The command line ends
-# with os._exit (wmr_cosim.cli.console); the test process does the same once pytest is done, keeping its status.
+# with os._exit (wmr_cosim.cli.console); the test processes do the same once pytest is done, keeping their
+# status: the controller, and each pytest-xdist worker, whose results the controller has by then
+# (its interpreter's teardown took a second of the suite's end).
 _EXIT_STATUS = []
 
 
@@ -247,8 +249,8 @@ def pytest_sessionfinish(session, exitstatus):
 
 
 def pytest_unconfigure(config):
-    # Not in a pytest-xdist worker, nor under mutmut, which runs pytest inside its own process.
-    if _EXIT_STATUS and not hasattr(config, "workerinput") and not MUTATION_RUN:
+    # Not under mutmut, which runs pytest inside its own process.
+    if _EXIT_STATUS and not MUTATION_RUN:
         import atexit as _atexit
         import sys as _sys
 
