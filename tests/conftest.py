@@ -129,12 +129,17 @@ def offline_run():
 
 
 @pytest.fixture(scope="session")
-def runs(paper_ssp):
-    """The paper case run four ways, once per session."""
-    return {
-        (alg, ip): simulate_ssp(paper_ssp, algorithm=alg, in_process=ip)
-        for alg in ("gauss-seidel", "jacobi") for ip in (False, True)
-    }
+def runs(paper_ssp, tmp_path_factory):
+    """The paper case run four ways, once per session (by the first worker to ask; the others read them)."""
+    import pickle
+
+    def run(folder):
+        made = {(alg, ip): simulate_ssp(paper_ssp, algorithm=alg, in_process=ip)
+                for alg in ("gauss-seidel", "jacobi") for ip in (False, True)}
+        (folder / "runs.pickle").write_bytes(pickle.dumps(made))
+
+    folder, _ = once_per_session(tmp_path_factory, "runs", run)
+    return pickle.loads((folder / "runs.pickle").read_bytes())
 
 
 class FMU2TrackedSlave(FMU2Slave):  # fmpy picks the FMI version by the class name prefix
