@@ -112,34 +112,41 @@ def paper_ssp(fmu_dir):
     return write_paper_case(fmu_dir).path
 
 
+def made_once(tmp_path_factory, name, make):
+    """``make()`` computed once per session for all workers (:func:`once_per_session`), kept as a pickle."""
+    import pickle
+
+    def keep(folder):
+        (folder / f"{name}.pickle").write_bytes(pickle.dumps(make()))
+
+    folder, _ = once_per_session(tmp_path_factory, name, keep)
+    return pickle.loads((folder / f"{name}.pickle").read_bytes())
+
+
+def _intelligent_space(online_mode):
+    from wmr_cosim.core.intelligent_space import intelligent_space_setup, simulate_intelligent_space
+
+    return simulate_intelligent_space(intelligent_space_setup(online_mode=online_mode))
+
+
 @pytest.fixture(scope="session")
-def online_run():
+def online_run(tmp_path_factory):
     """The Intelligent Space scenario in one process (wmr_cosim.core.intelligent_space), planner on-line."""
-    from wmr_cosim.core.intelligent_space import intelligent_space_setup, simulate_intelligent_space
-
-    return simulate_intelligent_space(intelligent_space_setup(online_mode=1))
+    return made_once(tmp_path_factory, "online_run", lambda: _intelligent_space(1))
 
 
 @pytest.fixture(scope="session")
-def offline_run():
+def offline_run(tmp_path_factory):
     """The same with the paper's off-line planner."""
-    from wmr_cosim.core.intelligent_space import intelligent_space_setup, simulate_intelligent_space
-
-    return simulate_intelligent_space(intelligent_space_setup(online_mode=0))
+    return made_once(tmp_path_factory, "offline_run", lambda: _intelligent_space(0))
 
 
 @pytest.fixture(scope="session")
 def runs(paper_ssp, tmp_path_factory):
     """The paper case run four ways, once per session (by the first worker to ask; the others read them)."""
-    import pickle
-
-    def run(folder):
-        made = {(alg, ip): simulate_ssp(paper_ssp, algorithm=alg, in_process=ip)
-                for alg in ("gauss-seidel", "jacobi") for ip in (False, True)}
-        (folder / "runs.pickle").write_bytes(pickle.dumps(made))
-
-    folder, _ = once_per_session(tmp_path_factory, "runs", run)
-    return pickle.loads((folder / "runs.pickle").read_bytes())
+    return made_once(tmp_path_factory, "runs", lambda: {
+        (alg, ip): simulate_ssp(paper_ssp, algorithm=alg, in_process=ip)
+        for alg in ("gauss-seidel", "jacobi") for ip in (False, True)})
 
 
 class FMU2TrackedSlave(FMU2Slave):  # fmpy picks the FMI version by the class name prefix
