@@ -122,7 +122,7 @@ def print_table(figures, rounds, indent="  "):
     for peer in ("libcosim", "ecos"):
         if peer in figures:
             ratio = figures["run --no-plots"]["median_s"] / figures[peer]["median_s"]
-            print(f"{indent}  run --no-plots / {peer}: {ratio:.2f}")
+            print(f"{indent}  run --no-plots / {peer}: {ratio:.3f}")
 
 
 def main(argv=None):
