@@ -58,10 +58,11 @@ def test_one_sample_and_non_finite_samples_are_the_core_functions_own():
     same(*both([0, 1, 2], [0.0, 1.0, 2.0], [0.0] * 3, [Target("person 1", [5.0, math.inf, 5.0], [0.0] * 3)]))
 
 
-def test_the_paper_case(runs):
-    result = runs[("gauss-seidel", False)]
+def test_the_paper_case(paper_ssp):
+    from wmr_cosim.orchestrator import simulate_ssp
     from wmr_cosim.orchestrator.results import clearance_targets
 
+    result = simulate_ssp(paper_ssp, in_process=True)
     targets = clearance_targets(result)
     assert len(targets) == 3
     same(*both(result.times, result.signal("plant.x"), result.signal("plant.y"), targets))
