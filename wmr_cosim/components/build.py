@@ -105,7 +105,8 @@ def _library(fmi):
 
 def _builds(module):
     """Whether the pythonfmu package ``module`` has the binaries its builder copies into an FMU."""
-    return (Path(module.__file__).parent / "resources" / "binaries").is_dir()
+    file = getattr(module, "__file__", None)
+    return bool(file) and (Path(file).parent / "resources" / "binaries").is_dir()
 
 
 def _import_installed(name):
