@@ -9,7 +9,9 @@ separate process (or uses ``--ssp``), runs
 ``simulate_ssp(ssp, stop_time=T)`` W times to warm up, then K windows of N runs, and
 reports for each window the growth per run of
 
-* the resident size (``/proc/self/statm``), from the smallest of the first five samples to
+* the anonymous resident size (``RssAnon`` of ``/proc/self/status``: the heap and the like, what a
+  run can leave behind; the resident pages of the libraries' files come and go with what other
+  processes of the machine have in the page cache), from the smallest of the first five samples to
   the smallest of the last five, one sample after every run and a full collection
   (transient peaks, such as a result array not yet returned to the system, drop out);
 * the peak resident size (``ru_maxrss``);
@@ -39,7 +41,6 @@ import tempfile
 import time
 import tracemalloc
 
-PAGE = os.sysconf("SC_PAGE_SIZE")
 ENTRY_MODULE = re.compile(r"^wmr_[a-z]+(_[0-9a-f]{12})?$")  # pythonfmu's slave modules of our FMUs (and older ones)
 
 
@@ -49,8 +50,9 @@ def _is_entry(name, module):
 
 
 def resident():
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[1]) * PAGE
+    """Anonymous resident memory, bytes (``RssAnon``)."""
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) * 1024 for line in f if line.startswith("RssAnon:"))
 
 
 def peak():

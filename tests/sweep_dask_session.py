@@ -7,7 +7,7 @@ prints one JSON object:
 
 * ``monte_carlo``: OUT/two/sweep.csv written by the Monte Carlo sweep of
   ``test_sweep_dask.MONTE_CARLO`` on the cluster;
-* ``memory``: the resident size of one worker (after a full collection) before and after 300
+* ``memory``: the anonymous resident size of one worker (after a full collection) before and after 300
   short runs in 30 tasks, after 50 warm-up runs;
 * ``cli``: ``wmr-cosim sweep --scheduler ADDRESS`` against this cluster: exit status and stderr.
 
@@ -27,9 +27,11 @@ import traceback
 
 
 def resident():
+    """Anonymous resident memory after a full collection, bytes (``RssAnon``: not the pages of the libraries'
+    files, which come and go with the page cache of the machine)."""
     gc.collect()
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) * 1024 for line in f if line.startswith("RssAnon:"))
 
 
 def main(ssp, out):

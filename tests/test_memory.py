@@ -1,8 +1,8 @@
 """Many runs in one process: what a run leaves behind stays under 8 kB.
 
 ``benchmarks/bench_memory.py`` runs ``simulate_ssp`` on the paper case in a fresh process:
-after a warm-up, three windows of runs, measuring in each the growth of the resident size
-(``/proc/self/statm``, after a full collection at every run), of the objects the garbage
+after a warm-up, three windows of runs, measuring in each the growth of the anonymous resident size
+(``RssAnon``, after a full collection at every run), of the objects the garbage
 collector tracks, of the memory blocks Python's allocator has handed out, of ``sys.path`` and
 of the references to the FMUs' entry modules' globals.
 Before the FMUs' entry modules became bare imports (wmr_cosim.components.build._entry_module)
