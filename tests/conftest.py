@@ -62,11 +62,12 @@ def once_per_session(tmp_path_factory, name, make):
 
 @pytest.fixture(scope="session")
 def cli_build(tmp_path_factory):
-    """``wmr-cosim build --out DIR`` run in-process twice on an empty folder, once per session.
+    """``wmr-cosim build --out DIR`` run in-process twice on an empty folder, once per session (for
+    all workers: :func:`once_per_session`).
 
     Returns ``folder``, and ``first`` and ``second``: each run's exit status and output lines.
-    Building is the most expensive setup of the suite (four FMUs, each with a compiled
-    loader), so this one build is also :func:`fmu_dir`.
+    Building is the most expensive setup of the suite (six FMUs, each with its loader), so this
+    one build is also :func:`fmu_dir`.
     """
     from wmr_cosim.cli import main
 
