@@ -15,6 +15,7 @@ import pytest
 from fmpy import read_model_description
 from matplotlib.quiver import Quiver
 
+from figure_artists import labelled, the_axes
 from wmr_cosim.figures.run import draw_figures
 
 REFERENCE = Path(__file__).parent / "data" / "paper_case_ref.csv"
@@ -46,16 +47,6 @@ def reference():
         rows = list(csv.reader(f))
     table = np.array(rows[1:], dtype=float)
     return {name: table[:, i] for i, name in enumerate(rows[0])}
-
-
-def the_axes(fig):
-    (ax,) = fig.axes
-    return ax
-
-
-def line(ax, label):
-    (found,) = [ln for ln in ax.get_lines() if ln.get_label() == label]
-    return found
 
 
 def every_10_s(result, values):
@@ -105,8 +96,8 @@ def test_planes_have_metre_axes_at_equal_scale_and_the_scene(figures, fmu_dir, k
     markers = [ln for ln in ax.get_lines() if ln.get_linestyle() == "None"]
     drawn = sorted((float(ln.get_xdata()[0]), float(ln.get_ydata()[0])) for ln in markers)
     assert drawn == sorted([(x, y) for x, y, _ in OBSTACLES] + [GOAL[:2], START])
-    assert (line(ax, "goal").get_xdata()[0], line(ax, "goal").get_ydata()[0]) == GOAL[:2]
-    assert (line(ax, "start").get_xdata()[0], line(ax, "start").get_ydata()[0]) == START
+    assert (labelled(ax, "goal").get_xdata()[0], labelled(ax, "goal").get_ydata()[0]) == GOAL[:2]
+    assert (labelled(ax, "start").get_xdata()[0], labelled(ax, "start").get_ydata()[0]) == START
     # the scene and every path lie inside the axes
     (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
     for ln in ax.get_lines():
@@ -118,7 +109,7 @@ def test_fig7_reference_path(figures, result, reference):
     ax = the_axes(figures["fig7"])
     assert [t.get_text() for t in ax.get_legend().get_texts()] == [
         "reference trajectory $(x_r, y_r)$", "obstacles", "goal", "start"]
-    path = line(ax, "reference trajectory $(x_r, y_r)$")
+    path = labelled(ax, "reference trajectory $(x_r, y_r)$")
     x, y = np.asarray(path.get_xdata()), np.asarray(path.get_ydata())
     np.testing.assert_array_equal(x, result.signal("planner.x_r"))
     np.testing.assert_array_equal(y, result.signal("planner.y_r"))
@@ -156,7 +147,7 @@ def test_fig8_reference_and_actual_trajectory(figures, result, reference):
     ax = the_axes(figures["fig8"])
     assert [t.get_text() for t in ax.get_legend().get_texts()] == [
         "reference trajectory", "actual trajectory", "obstacles", "goal", "start"]
-    ref, actual = line(ax, "reference trajectory"), line(ax, "actual trajectory")
+    ref, actual = labelled(ax, "reference trajectory"), labelled(ax, "actual trajectory")
     np.testing.assert_array_equal(ref.get_xdata(), result.signal("planner.x_r"))
     np.testing.assert_array_equal(ref.get_ydata(), result.signal("planner.y_r"))
     np.testing.assert_array_equal(actual.get_xdata(), result.signal("plant.x"))

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from matplotlib.colors import to_rgba
 
+from figure_artists import labelled, the_axes
 from wmr_cosim.components.registry import COMPONENTS
 from wmr_cosim.figures import run as figures
 from wmr_cosim.orchestrator.master import RunResult
@@ -57,16 +58,6 @@ def result():
 @pytest.fixture(scope="module")
 def drawn(result):
     return figures.draw_figures(result)
-
-
-def the_axes(fig):
-    (ax,) = fig.axes
-    return ax
-
-
-def labelled(ax, label):
-    (found,) = [ln for ln in ax.get_lines() if ln.get_label() == label]
-    return found
 
 
 def nearest_distance():
