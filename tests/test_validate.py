@@ -6,10 +6,13 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from wmr_cosim.cli import main
 from wmr_cosim.components.build import COMPONENTS, FINGERPRINT_MEMBER, fmu_path
-from wmr_cosim.validation import LOADER_CONFIG, LOADER_KEYS, loader_problems, validate_fmu
+from wmr_cosim.validation import (LOADER_CONFIG, LOADER_KEYS, PLAIN_STRUCTURED_NAME, _fmu_problems, loader_problems,
+                                  validate_fmu)
 
 
 def rewrite(source, target, drop=(), replace=None, add=None):
@@ -52,33 +55,6 @@ def with_loader(source, target, config=None, library=True):
     return rewrite(source, target, drop=(library_member, LOADER_CONFIG), add=add)
 
 
-@pytest.fixture(autouse=True, scope="module")
-def fmpy_validation_once_per_content():
-    """fmpy's validation of an FMU (schema, variable names: about 40 ms) once per distinct FMU content.
-
-    Most tests here break one thing of the paper-case SSP and validate all of it, so fmpy checked
-    the same four FMUs about 60 times.  Its answer is a function of the FMU's bytes alone: keyed by
-    a hash of them, every FMU a test alters is still checked by fmpy, and every report is the one
-    fmpy gives.
-    """
-    import hashlib
-
-    import wmr_cosim.validation as validation
-
-    original, answers = validation.fmpy_validate_fmu, {}
-
-    def validate_once(fmu):
-        data = fmu.getvalue() if isinstance(fmu, io.BytesIO) else Path(fmu).read_bytes()
-        key = hashlib.sha256(data).hexdigest()
-        if key not in answers:
-            answers[key] = original(fmu)
-        return list(answers[key])
-
-    validation.fmpy_validate_fmu = validate_once
-    yield
-    validation.fmpy_validate_fmu = original
-
-
 LOADER = {"libpython": "/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0", "python": "/usr/bin/python3.11"}
 
 
@@ -115,6 +91,82 @@ def test_an_fmu_with_a_bad_model_description(fmu_dir, tmp_path, capsys):
                      replace={"modelDescription.xml": lambda text: text.replace("</ModelVariables>", "", 1)})
     status, out, _ = run(capsys, broken)
     assert status == 1 and out and all(line.startswith(f"{broken}: modelDescription.xml: ") for line in out)
+
+
+# -- fmpy's validation, its check of the names by a regular expression where that decides ------------
+
+
+def fmpy_rejects(names):
+    """The names of ``names`` that fmpy's own check of structured names refuses."""
+    from types import SimpleNamespace
+
+    from fmpy.validation import _validate_variable_names
+
+    md = SimpleNamespace(variableNamingConvention="structured",
+                         modelVariables=[SimpleNamespace(name=name, sourceline=1) for name in names])
+    problems = _validate_variable_names(md)
+    return [name for name in names if any(p.startswith(f'"{name}" (line 1) is not a legal') for p in problems)]
+
+
+# The expression with each repetition bounded: the names stay short, fmpy's parser taking 0.5 ms a character.
+SHORT_PLAIN_NAME = PLAIN_STRUCTURED_NAME.pattern.replace("*", "{0,3}").replace("+", "{1,3}")
+
+
+@settings(max_examples=15, deadline=None)  # each example builds fmpy's Earley parser anew (17 ms)
+@given(st.lists(st.from_regex(SHORT_PLAIN_NAME, fullmatch=True), min_size=1, max_size=15))
+def test_every_plain_structured_name_is_one_fmpys_grammar_accepts(names):
+    assert all(PLAIN_STRUCTURED_NAME.fullmatch(name) for name in names)
+    assert fmpy_rejects(names) == []
+
+
+def test_the_names_left_to_fmpy():
+    # both refuse these; the quoted names fmpy accepts, and judges itself
+    refused = ["1x", "x.", ".x", "a..b", "a[]", "a[1,]", "a[-1]", "a b", "der(x", "der(x,)", "der(1x)", "x\n", "é"]
+    quoted = ["'x y'", "a.'b c'[2]", "der('q',1)"]
+    assert fmpy_rejects(refused + quoted) == refused
+    assert not any(PLAIN_STRUCTURED_NAME.fullmatch(name) for name in refused + quoted)
+    plain = ["x", "_x9", "a.b[1,20].c", "der(x)", "der(a.b[3],2)", "der", "der.x"]
+    assert all(PLAIN_STRUCTURED_NAME.fullmatch(name) for name in plain) and fmpy_rejects(plain) == []
+
+
+def test_every_name_of_this_projects_fmus_is_plain(fmu_dir, fmu3_dir):
+    """So that fmpy's parser of names is never run on them (the planner's 84 names cost 80 ms)."""
+    from fmpy import read_model_description
+
+    for folder in (fmu_dir, fmu3_dir):
+        for name in COMPONENTS:
+            md = read_model_description(str(fmu_path(folder, name)), validate=False)
+            assert md.variableNamingConvention == "structured"
+            assert [v.name for v in md.modelVariables if not PLAIN_STRUCTURED_NAME.fullmatch(v.name)] == []
+
+
+def _break_plant(text, how):
+    return {
+        "schema": lambda: text.replace('name="x" ', 'name="x" bogus="1" ', 1),
+        "structure": lambda: text.replace("<Outputs>", "<Outputs><Unknown index=\"1\"/>", 1),
+        "refused name": lambda: text.replace('name="x" ', 'name="1x" ', 1),
+        "quoted name": lambda: text.replace('name="x" ', "name=\"'x p'\" ", 1),
+        "start": lambda: text.replace('<Real start="0.01" unit="1"/>', '<Real unit="1"/>', 1),
+    }[how]()
+
+
+@pytest.mark.parametrize("how", ["schema", "structure", "refused name", "quoted name", "start", "backslash"])
+def test_the_problems_are_fmpys_own(fmu_dir, tmp_path, how):
+    """What fmpy.validate_fmu says, from a file and from the bytes of one (an FMU inside an SSP)."""
+    from fmpy.validation import validate_fmu as fmpy_validate_fmu
+
+    plant = fmu_path(fmu_dir, "plant")
+    if how == "backslash":
+        broken = rewrite(plant, tmp_path / plant.name, add={"resources\\notes.txt": b"a Windows path"})
+    else:
+        broken = rewrite(plant, tmp_path / plant.name,
+                         replace={"modelDescription.xml": lambda text: _break_plant(text, how)})
+    fmpys = fmpy_validate_fmu(str(broken))
+    assert (fmpys == []) == (how == "quoted name"), fmpys
+    ours = [p for p in validate_fmu(broken).problems if p.startswith("modelDescription.xml: ")]
+    assert ours == [f"modelDescription.xml: {p}" for p in fmpys]
+    in_an_ssp = [p for p in _fmu_problems(broken.read_bytes())[0] if p.startswith("modelDescription.xml: ")]
+    assert in_an_ssp == [f"modelDescription.xml: {p}" for p in fmpy_validate_fmu(io.BytesIO(broken.read_bytes()))]
 
 
 def test_an_fmu_with_an_undefined_or_wrong_unit(fmu_dir, tmp_path, capsys):

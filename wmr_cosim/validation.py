@@ -32,11 +32,13 @@ An SSP archive:
 
 import io
 import json
+import re
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
 from fmpy import read_model_description
+from fmpy.model_description import ValidationError
 from fmpy.validation import validate_fmu as fmpy_validate_fmu
 from lxml import etree
 
@@ -164,6 +166,37 @@ def _unit_problems(md):
     return problems
 
 
+# A structured variable name (FMI 2.0 section 2.2.9, FMI 3.0 section 2.4.7.5) of plain identifiers:
+# the grammar fmpy checks names against less its quoted identifiers, a regular language. fmpy
+# parses every name with an Earley parser, a millisecond each.
+_PLAIN = r"[A-Za-z_][A-Za-z_0-9]*(?:\[[0-9]+(?:,[0-9]+)*\])?"
+_PLAIN_IDENTIFIER = rf"{_PLAIN}(?:\.{_PLAIN})*"
+PLAIN_STRUCTURED_NAME = re.compile(rf"{_PLAIN_IDENTIFIER}|der\({_PLAIN_IDENTIFIER}(?:,[0-9]+)?\)")
+
+
+def _fmpy_problems(fmu, archive, md):
+    """What :func:`fmpy.validate_fmu` finds in ``fmu`` (its path as a string, or a file object).
+
+    Where the names are structured and every one is plain (:data:`PLAIN_STRUCTURED_NAME`), fmpy's
+    grammar accepts them all, and this is fmpy's ``validate_fmu`` without its check of the names:
+    the same list, 40 ms sooner for the planner's 84 names. Any other name is fmpy's to judge.
+    """
+    if md is None or md.variableNamingConvention == "flat" or not all(
+            PLAIN_STRUCTURED_NAME.fullmatch(v.name) for v in md.modelVariables):
+        return fmpy_validate_fmu(fmu)
+    problems = []
+    if isinstance(fmu, str):  # fmpy checks the member paths of a file, as here
+        problems += [f'The file path "{info.orig_filename}" contains a backslash.'
+                     for info in archive.filelist if "\\" in info.orig_filename]
+    try:
+        read_model_description(fmu, validate=True, validate_variable_names=False, validate_model_structure=True)
+    except ValidationError as e:
+        problems = e.problems  # fmpy's list replaced, as fmpy's is
+    except Exception as e:
+        problems = [str(e)]
+    return problems
+
+
 def _fmu_problems(fmu):
     """``(problems, model description or None)`` of an FMU: a path, or the bytes of one (inside an SSP)."""
     fresh = (lambda: io.BytesIO(fmu)) if isinstance(fmu, bytes) else (lambda: str(fmu))
@@ -174,11 +207,13 @@ def _fmu_problems(fmu):
     with archive:
         if "modelDescription.xml" not in names:
             return ["no modelDescription.xml"], None
-        problems = [f"modelDescription.xml: {p}" for p in fmpy_validate_fmu(fresh())]
         try:
-            md = read_model_description(fresh(), validate=False)
-        except Exception as e:  # an XML that fmpy cannot read at all: its problem is reported above
-            return problems or [f"modelDescription.xml: {e}"], None
+            md, unread = read_model_description(fresh(), validate=False), None
+        except Exception as e:  # an XML that fmpy cannot read at all: fmpy's validation says why
+            md, unread = None, e
+        problems = [f"modelDescription.xml: {p}" for p in _fmpy_problems(fresh(), archive, md)]
+        if md is None:
+            return problems or [f"modelDescription.xml: {unread}"], None
         if md.fmiVersion not in BINARIES:
             return problems + [f"FMI {md.fmiVersion}: wmr-cosim checks and runs FMI 2.0 and FMI 3.0 FMUs"], md
         if md.coSimulation is None:
