@@ -326,3 +326,29 @@ def test_fmu_libraries_stay_loaded_and_are_reused(paper_ssp):
     assert before.count(library) == 1
     simulate_ssp(paper_ssp, stop_time=1)
     assert loaded() == before  # nothing loaded again, from this folder or another
+
+
+@pytest.mark.parametrize("generation", [2, 3])
+def test_each_slave_gets_the_function_types_fmpy_reads(fmu_dir, fmu3_dir, generation):
+    """The signatures fmpy reads for every instance, read once per class: a later instance's functions
+    are its own library's, with the argument and result types a plain fmpy slave of that FMU gets."""
+    from fmpy import read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi3 import FMU3Slave
+
+    from wmr_cosim.components.build import fmu_path
+    from wmr_cosim.orchestrator import slave
+
+    path = fmu_path(fmu_dir if generation == 2 else fmu3_dir, "plant")
+    md = read_model_description(str(path))
+    made = [slave.FmuSlave(f"p{i}", path, md, slave.FmiLog()).fmu for i in range(2)]
+    plain = (FMU2Slave if generation == 2 else FMU3Slave)(
+        guid=md.guid, unzipDirectory=slave.extracted_fmu(path), modelIdentifier=md.coSimulation.modelIdentifier)
+    assert len(plain._functions) >= 34  # FMI 2.0 co-simulation has 34, FMI 3.0 more
+    for fmu in made:
+        assert fmu._functions.keys() == plain._functions.keys()
+        for name, function in fmu._functions.items():
+            assert function is getattr(fmu.dll, name)  # this instance's library's
+            expected = plain._functions[name]
+            assert (function.argnames, function.argtypes, function.restype) == (
+                expected.argnames, expected.argtypes, expected.restype), name

@@ -154,6 +154,38 @@ _EXTRACT_LOCK = threading.Lock()  # the cache and the unpacking, for runs in sev
 _LOAD_LOCK = threading.RLock()
 
 
+class _FunctionsReadOnce:
+    """fmpy's slave with its reading of the FMI functions' signatures done once per class.
+
+    fmpy's ``_loadFunctions`` works out every function's argument and result types from the
+    annotations of its Python methods (``inspect.signature``, 34 functions of FMI 2.0) for each instance:
+    2.3 ms an FMU, half of a short run's set-up. The types are the class's, so the first instance
+    keeps what fmpy's own reading set, and the others take it over onto their library's functions.
+    """
+
+    _signatures = None  # per class: {function name: (argnames, argtypes, restype)}
+
+    def _loadFunctions(self):
+        cls = type(self)
+        if cls._signatures is None:
+            super()._loadFunctions()
+            cls._signatures = {name: (f.argnames, f.argtypes, f.restype) for name, f in self._functions.items()}
+            return
+        for name, (argnames, argtypes, restype) in cls._signatures.items():
+            function = getattr(self.dll, name)
+            function.argnames, function.argtypes, function.restype = argnames, argtypes, restype
+            self._functions[name] = function
+
+
+# fmpy tells the FMI version by the class name's prefix
+class FMU2SlaveReadOnce(_FunctionsReadOnce, FMU2Slave):
+    pass
+
+
+class FMU3SlaveReadOnce(_FunctionsReadOnce, FMU3Slave):
+    pass
+
+
 def _one_line(text):
     """``text`` on one line: its non-empty lines joined by ': '."""
     return ": ".join(line.strip() for line in str(text).splitlines() if line.strip())
@@ -245,7 +277,7 @@ class FmuSlave:
         unzipdir = extracted_fmu(fmu_path)
         try:
             with _LOAD_LOCK:
-                self.fmu = (FMU2Slave if self.fmi == 2 else FMU3Slave)(
+                self.fmu = (FMU2SlaveReadOnce if self.fmi == 2 else FMU3SlaveReadOnce)(
                     guid=model_description.guid,
                     unzipDirectory=unzipdir,
                     modelIdentifier=model_description.coSimulation.modelIdentifier,
