@@ -108,6 +108,16 @@ def fmu3_dir(tmp_path_factory):
     return folder / "fmi3"
 
 
+@pytest.fixture(scope="session", autouse=True)
+def builds_side_by_side(request):
+    """Under pytest-xdist, the FMI 2.0 and the FMI 3.0 build made at once as the session starts, the
+    first worker making one and the second the other, where the selected tests need them: without
+    this the second worker's first test waited for the first worker's build, its core idle."""
+    wanted = {"gw0": "fmu_dir", "gw1": "fmu3_dir"}.get(os.environ.get("PYTEST_XDIST_WORKER"))
+    if wanted and any(wanted in item.fixturenames for item in request.session.items):
+        request.getfixturevalue(wanted)
+
+
 @pytest.fixture(scope="session")
 def paper_ssp(fmu_dir):
     return write_paper_case(fmu_dir).path
