@@ -159,6 +159,8 @@ def test_ctrl_c_keeps_the_finished_rows_leaves_no_worker_and_resume_finishes_the
                                start_new_session=True,
                                stderr=subprocess.PIPE, text=True)
     csv = out / "sweep.csv"
+    # the table it must come to, made while its cluster starts (2 s before the first row; this 0.5 s)
+    fresh = sweep(paper_ssp, ranges=["plant.k_p1=0.5:1.5:40"], stop_time=1.0, scheduler="synchronous")
     deadline = time.monotonic() + 60
     while not (csv.is_file() and csv.read_text().count("\n") > 3) and time.monotonic() < deadline:  # 3 rows
         time.sleep(0.05)
@@ -177,7 +179,6 @@ def test_ctrl_c_keeps_the_finished_rows_leaves_no_worker_and_resume_finishes_the
     whole = read_sweep_csv(csv)
     assert len(whole) == 40
     assert whole.loc[kept.index].equals(kept)
-    fresh = sweep(paper_ssp, ranges=["plant.k_p1=0.5:1.5:40"], stop_time=1.0, scheduler="synchronous")
     assert whole.equals(fresh)
 
 
