@@ -9,6 +9,7 @@ import wmr_cosim  # noqa: F401  (first: it keeps OpenBLAS to one thread before f
 
 import atexit
 import fcntl
+import gc
 import json
 import os
 import shutil
@@ -263,6 +264,19 @@ def pytest_sessionstart(session):
     # unpacked wrongly, say) that would otherwise be read by the mutant processes after it.
     if _mutant_process():
         os.environ["WMR_COSIM_CACHE"] = tempfile.mkdtemp(prefix="wmr_cosim_mutant_cache_")
+
+
+_FILE_RUNNING = []
+
+
+def pytest_runtest_setup(item):
+    # As each test file starts, what the process holds (the collected tests, the libraries imported
+    # and the FMUs loaded so far) is moved out of the cyclic collector's reach (gc.freeze): it lives
+    # to the end, and each full collection walked all of it again, 1.4 s of a worker's CPU (0.5 s
+    # now). The cycles a file leaves unreachable and not yet collected stay: 90 MB more at most.
+    if _FILE_RUNNING[-1:] != [item.path]:
+        _FILE_RUNNING[:] = [item.path]
+        gc.freeze()
 
 
 def pytest_sessionfinish(session, exitstatus):
