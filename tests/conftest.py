@@ -40,6 +40,26 @@ from wmr_cosim.orchestrator.slave import extracted_fmu
 from wmr_cosim.ssp.paper_case import write_paper_case
 
 
+# pytest-xdist (--dist loadfile, pyproject.toml): the test files that import python-control (1 s,
+# with the parts of scipy it takes), themselves or through wmr_cosim.design's loops, go to one
+# worker as one unit, so that one worker imports it rather than both.
+PYTHON_CONTROL_FILES = ("test_design_fig5.py", "test_design_lti.py", "test_design_sensitivity.py",
+                        "test_mutants_fig5.py", "test_plant.py", "test_reference_filter.py")
+
+
+def pytest_xdist_make_scheduler(config, log):
+    if config.getoption("dist") != "loadfile":
+        return None
+    from xdist.scheduler import LoadFileScheduling
+
+    class FilesSharingImports(LoadFileScheduling):
+        def _split_scope(self, nodeid):
+            scope = super()._split_scope(nodeid)
+            return "python-control" if scope.rsplit("/", 1)[-1] in PYTHON_CONTROL_FILES else scope
+
+    return FilesSharingImports(config, log)
+
+
 def once_per_session(tmp_path_factory, name, make):
     """``make(folder)`` run once for the whole test session, in whichever process asks first.
 
