@@ -299,9 +299,9 @@ def test_build_both_keeps_each_generation_in_its_folder(fmu_dir, fmu3_dir, tmp_p
         assert read_structure(folder / "paper_case.ssp").version == ssp
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_the_fmus_pythonfmu3_leaves_its_builder_unimported(fmu3_dir, name, tmp_path):
-    """pythonfmu3's package in the FMU imports its builder (argparse, logging, xml.dom) only when asked for."""
+def test_the_fmus_pythonfmu3_leaves_its_builder_unimported(fmu3_dir, tmp_path):
+    """pythonfmu3's package in the FMUs imports its builder (argparse, logging, xml.dom) only when asked for."""
     from test_fmus import assert_builder_unimported
 
-    assert_builder_unimported(fmu_path(fmu3_dir, name), "pythonfmu3", "Fmi3Slave, Float64", tmp_path)
+    assert_builder_unimported([fmu_path(fmu3_dir, name) for name in NAMES], "pythonfmu3", "Fmi3Slave, Float64",
+                              tmp_path)

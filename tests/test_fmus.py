@@ -390,14 +390,21 @@ def test_plant_fmu_takes_a_long_step_as_well_as_many_short_ones(fmu_dir, host):
     assert max(abs(a - b) for a, b in zip(get(long, *names), get(short, *names))) < 1e-9
 
 
-def assert_builder_unimported(fmu, package, names, tmp_path):
-    """The FMU's copy of ``package`` (pythonfmu, pythonfmu3) imports its builder only when asked for:
-    importing ``names`` from it loads neither the builder nor argparse; asking for FmuBuilder gives it."""
+def assert_builder_unimported(fmus, package, names, tmp_path):
+    """The FMUs' copy of ``package`` (pythonfmu, pythonfmu3) imports its builder only when asked for:
+    importing ``names`` from it loads neither the builder nor argparse; asking for FmuBuilder gives it.
+    Every FMU holds the same copy, member for member: the first one's is tried in a fresh process."""
     import subprocess
     import sys
 
-    with zipfile.ZipFile(fmu) as z:
-        z.extractall(tmp_path, [m for m in z.namelist() if m.startswith(f"resources/{package}/")])
+    copies = []
+    for fmu in fmus:
+        with zipfile.ZipFile(fmu) as z:
+            copies.append({m: z.read(m) for m in z.namelist() if m.startswith(f"resources/{package}/")})
+    assert copies[0] and all(copy == copies[0] for copy in copies)
+    for member, data in copies[0].items():
+        (tmp_path / member).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / member).write_bytes(data)
     code = (f"import sys; sys.path.insert(0, sys.argv[1]); import {package}; "
             f"assert {package}.__file__.startswith(sys.argv[1]), {package}.__file__; "
             f"assert '{package}.builder' not in sys.modules, 'builder imported'; "
@@ -409,7 +416,6 @@ def assert_builder_unimported(fmu, package, names, tmp_path):
     assert done.stdout.split() == [f"{package}.builder"]
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_the_fmus_pythonfmu_leaves_its_builder_unimported(fmu_dir, name, tmp_path):
-    """pythonfmu's package in the FMU imports its builder (argparse, logging, xml.dom) only when asked for."""
-    assert_builder_unimported(fmu_path(fmu_dir, name), "pythonfmu", "Fmi2Slave, Real", tmp_path)
+def test_the_fmus_pythonfmu_leaves_its_builder_unimported(fmu_dir, tmp_path):
+    """pythonfmu's package in the FMUs imports its builder (argparse, logging, xml.dom) only when asked for."""
+    assert_builder_unimported([fmu_path(fmu_dir, name) for name in NAMES], "pythonfmu", "Fmi2Slave, Real", tmp_path)
