@@ -29,6 +29,15 @@ if "WMR_COSIM_CACHE" not in os.environ:
     os.environ["WMR_COSIM_CACHE"] = tempfile.mkdtemp(prefix="wmr_cosim_test_cache_")
     atexit.register(shutil.rmtree, os.environ["WMR_COSIM_CACHE"], True)
 
+# The package's bytecode written once, by the first process of the session (the pytest-xdist
+# controller, or the one process with -n 0), for all the others: without it (a fresh clone, or
+# PYTHONDONTWRITEBYTECODE set) every worker and every one of the hundred processes the tests start
+# compiled wmr_cosim's modules again, 56 ms of each one's start. compileall skips what is current.
+if "PYTEST_XDIST_WORKER" not in os.environ and not MUTATION_RUN:
+    import compileall
+
+    compileall.compile_dir(os.path.dirname(wmr_cosim.__file__), quiet=1)
+
 import pytest
 from fmpy import calloc, free, read_model_description
 from fmpy.fmi1 import FMICallException
