@@ -312,6 +312,27 @@ def test_the_loaders_code_is_compiled_once_and_each_fmu_links_its_table_to_it(tm
     assert read_model_description(str(disturbance)).guid.encode() not in binary
 
 
+def test_a_loader_naming_another_libpython_links_the_same_object(tmp_path, monkeypatch):
+    """The libpython a loader loads is in its table, not in the compiled code: another one costs a link."""
+    from wmr_cosim.components import loader
+
+    plan = loader.loader_plan()
+    if plan.problem is not None:
+        pytest.skip(f"no loader is built here: {plan.problem}")
+    monkeypatch.setenv("WMR_COSIM_CACHE", str(tmp_path / "cache"))
+    variables = [(0, "x", "Real", "output")]
+    loader.compile_loader("wmr_plant", variables, tmp_path / "a.so", plan, tmp_path, "guid-a")
+    calls = []
+    real_run = loader.subprocess.run
+    monkeypatch.setattr(loader.subprocess, "run", lambda command, **k: calls.append(command) or real_run(command, **k))
+    other = loader.LoaderPlan(plan.compiler, str(tmp_path / "libpython3.11.so.1.0"), "libpython9.9.so.1.0", None)
+    loader.compile_loader("wmr_plant", variables, tmp_path / "b.so", other, tmp_path, "guid-a")
+    assert len(calls) == 1 and "-c" not in calls[0] and "-shared" in calls[0], calls
+    assert b"libpython9.9.so.1.0" in (tmp_path / "b.so").read_bytes()
+    assert b"libpython9.9.so.1.0" not in (tmp_path / "a.so").read_bytes()
+    assert plan.fingerprint() != other.fingerprint()  # the FMUs' identities differ all the same
+
+
 def test_a_compiler_that_fails_is_named_with_its_status(tmp_path, monkeypatch):
     from wmr_cosim.components import loader
 

@@ -62,11 +62,18 @@ class LoaderPlan:
     def source(self):
         return SOURCES[self.fmi]
 
-    def fingerprint(self):
+    def _sources(self):
         if not self.source.exists():
-            return f"loader {self.compiler} {self.libpython} {self.soname} none\n"
-        source = b"".join(p.read_bytes() for p in (self.source, *COMMON)).hex()
-        return f"loader {self.compiler} {self.libpython} {self.soname} {source}\n"
+            return "none"
+        return b"".join(p.read_bytes() for p in (self.source, *COMMON)).hex()
+
+    def fingerprint(self):
+        """What an FMU's loader is made of: the compiler, the libpython it names (its table's), the code."""
+        return f"loader {self.compiler} {self.libpython} {self.soname} {self._sources()}\n"
+
+    def code_fingerprint(self):
+        """What the loader's object file is made of: the compiler and the code, the same for any libpython."""
+        return f"loader code {self.compiler} {self._sources()}\n"
 
 
 def loader_plan(fmi=2):
@@ -169,11 +176,12 @@ def _keep(built, cached):
 
 def _loader_object(plan, work_dir):
     """The loader's code (``plan.source`` and the headers it includes) compiled to an object file, once
-    per source, compiler and flags for every FMU: each FMU's loader is its table linked with it."""
+    per source, compiler and flags for every FMU: each FMU's loader is its table (names, GUID,
+    libpython) linked with it."""
     from ...cache import cache_dir
 
     flags = (*_FLAGS, *_CONSTANTS)
-    cached = cache_dir("loaders", f"{_digest(plan.fingerprint(), *flags)}.o")
+    cached = cache_dir("loaders", f"{_digest(plan.code_fingerprint(), *flags)}.o")
     if cached.is_file():
         os.utime(cached)  # used: kept by prune
         return cached
