@@ -352,3 +352,67 @@ def test_each_slave_gets_the_function_types_fmpy_reads(fmu_dir, fmu3_dir, genera
             expected = plain._functions[name]
             assert (function.argnames, function.argtypes, function.restype) == (
                 expected.argnames, expected.argtypes, expected.restype), name
+
+
+EXIT_CHECK = """
+import atexit, ctypes, sys
+from pathlib import Path
+
+ssp, library, offset = sys.argv[1], sys.argv[2], int(sys.argv[3], 16)
+
+
+def state_at_exit():  # registered first, so run last of Python's exit functions: after the orchestrator's
+    base = next(int(line.split("-")[0], 16) for line in Path("/proc/self/maps").read_text().splitlines()
+                if line.endswith("/" + library) and line.split()[2] == "00000000")
+    print("released" if ctypes.c_void_p.from_address(base + offset).value is None else "still held", flush=True)
+
+
+atexit.register(state_at_exit)
+from wmr_cosim.orchestrator.simulate import simulate_ssp
+
+simulate_ssp(ssp, stop_time=1.0)
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/maps")
+def test_a_run_of_an_fmu_without_a_loader_releases_pythonfmus_state_at_exit(fmu_dir, tmp_path):
+    """An FMU whose binary is pythonfmu's own library (built without a C compiler, or another tool's): the
+    orchestrator empties the library's state pointer at Python's exit, before the library's two releases
+    of it (README, "Aborts at exit"). Without it the pointer is still held there."""
+    import ctypes
+    import subprocess
+    from pathlib import Path
+
+    from test_c_host import STATE_SYMBOL
+
+    from wmr_cosim.components.build import fmu_path
+    from wmr_cosim.components.fmu_slave import LOADER_MANIFEST
+    from wmr_cosim.ssp.paper_case import write_paper_case
+
+    nm = shutil.which("nm")
+    if nm is None:
+        pytest.skip("no nm (Debian: binutils) to read the symbol table of pythonfmu's library")
+    for name in ("pifc", "planner", "disturbance"):
+        shutil.copy(fmu_path(fmu_dir, name), tmp_path)
+    binaries, real = "binaries/linux64", None
+    with zipfile.ZipFile(fmu_path(fmu_dir, "plant")) as z, zipfile.ZipFile(fmu_path(tmp_path, "plant"), "w") as out:
+        for info in z.infolist():
+            if info.filename in (f"{binaries}/wmr_plant.so", f"resources/{LOADER_MANIFEST}"):
+                continue
+            data = z.read(info)
+            if info.filename == f"{binaries}/wmr_plant_pythonfmu.so":
+                real = tmp_path / "pythonfmu.so"
+                real.write_bytes(data)
+                info.filename = f"{binaries}/wmr_plant.so"
+            out.writestr(info, data)
+    symbols = subprocess.run([nm, "--defined-only", str(real)], capture_output=True, text=True, check=True).stdout
+    offsets = [line.split()[0] for line in symbols.splitlines() if line.endswith(f" {STATE_SYMBOL}")]
+    assert len(offsets) == 1
+    done = subprocess.run([sys.executable, "-c", EXIT_CHECK, str(write_paper_case(tmp_path).path), "wmr_plant.so",
+                           offsets[0]], capture_output=True, text=True, timeout=120)
+    assert (done.returncode, done.stdout) == (0, "released\n"), done.stderr[-2000:]
+    # this project's loader hides pythonfmu's library and releases its state itself (python_host.h)
+    from wmr_cosim.orchestrator.slave import extracted_fmu
+
+    ours = ctypes.CDLL(str(Path(extracted_fmu(fmu_path(fmu_dir, "plant"))) / binaries / "wmr_plant.so"))
+    assert not hasattr(ours, "finalizePythonInterpreter")

@@ -177,6 +177,31 @@ class _FunctionsReadOnce:
             self._functions[name] = function
 
 
+_RELEASES = {}  # library handle -> pythonfmu's finalizePythonInterpreter, called at exit
+
+
+def _release_pythonfmu_state_at_exit(library):
+    """Release the interpreter state of a pythonfmu library that is itself the FMU's binary, from Python's exit.
+
+    pythonfmu's library (0.7, and pythonfmu3's) destroys its static ``std::shared_ptr`` state in an
+    exit handler and then assigns nullptr to the destroyed pointer from its destructor function: a
+    second release of freed memory, an abort now and then at exit (README, "Aborts at exit"). This
+    project's FMUs have a loader that releases the state first; an FMU without one (built where
+    there was no C compiler, or another tool's pythonfmu FMU) exports ``finalizePythonInterpreter``
+    itself. Called here, at Python's exit, it empties the pointer before both of the library's
+    releases, which then find nothing to release. Without Python's exit (``os._exit``, as the
+    ``wmr-cosim`` command ends) none of the three runs.
+    """
+    try:
+        release = library.finalizePythonInterpreter  # a loader's library hides it: it does this itself
+    except AttributeError:
+        return
+    if library._handle not in _RELEASES:
+        release.argtypes, release.restype = [], None
+        _RELEASES[library._handle] = release
+        atexit.register(release)
+
+
 # fmpy tells the FMI version by the class name's prefix
 class FMU2SlaveReadOnce(_FunctionsReadOnce, FMU2Slave):
     pass
@@ -285,6 +310,7 @@ class FmuSlave:
                 )
         except Exception as e:  # fmpy raises plain Exceptions and OSErrors for a library it cannot load
             raise UserError(f"{name}: cannot load the binary of {self.fmu_path.name}: {_one_line(str(e))}") from None
+        _release_pythonfmu_state_at_exit(self.fmu.dll)
 
     # -- calls through fmpy, with the FMU's own words on failure ----------------------
 
