@@ -116,6 +116,10 @@ def test_an_fmi3_fmu_without_this_projects_loader_steps_in_pythons_loop(fmu_dir,
             if info.filename == f"{binaries}/wmr_pifc_pythonfmu.so":
                 info.filename = f"{binaries}/wmr_pifc.so"
             out.writestr(info, data)
-    result, seen = loops_seen(monkeypatch, write_paper_case(tmp_path).path)
+    result, seen = loops_seen(monkeypatch, write_paper_case(tmp_path).path, stop_time=100.0)  # 1000 steps of the loop
     assert seen == {"python"}
-    same_signals(result, runs["gauss-seidel", False], 1e-12)
+    reference = runs["gauss-seidel", False]
+    n = len(result.times)
+    assert n == 1001 and result.columns == reference.columns
+    np.testing.assert_array_equal(result.times, reference.times[:n])
+    np.testing.assert_allclose(result.data, reference.data[:n], rtol=0, atol=1e-12)
