@@ -49,11 +49,16 @@ from wmr_cosim.orchestrator.slave import extracted_fmu
 from wmr_cosim.ssp.paper_case import write_paper_case
 
 
-# pytest-xdist (--dist loadfile, pyproject.toml): the test files that import python-control (1 s,
-# with the parts of scipy it takes), themselves or through wmr_cosim.design's loops, go to one
-# worker as one unit, so that one worker imports it rather than both.
-PYTHON_CONTROL_FILES = ("test_design_fig5.py", "test_design_lti.py", "test_design_sensitivity.py",
-                        "test_mutants_fig5.py", "test_plant.py", "test_reference_filter.py")
+# pytest-xdist (--dist loadfile, pyproject.toml): test files that import the same slow library go to
+# one worker as one unit, so that one worker imports it rather than both. python-control with the
+# parts of scipy it takes (1 s; scipy.integrate and scipy.optimize, 0.5 s, also for the closed-form
+# checks), themselves or through wmr_cosim.design's loops.
+SHARING_IMPORTS = {
+    "python-control": ("test_design_fig5.py", "test_design_lti.py", "test_design_sensitivity.py",
+                       "test_mutants_fig5.py", "test_plant.py", "test_reference_filter.py", "test_mutants_core.py",
+                       "test_c_host.py"),
+}
+_UNIT_OF_FILE = {name: unit for unit, names in SHARING_IMPORTS.items() for name in names}
 
 
 def pytest_xdist_make_scheduler(config, log):
@@ -64,7 +69,7 @@ def pytest_xdist_make_scheduler(config, log):
     class FilesSharingImports(LoadFileScheduling):
         def _split_scope(self, nodeid):
             scope = super()._split_scope(nodeid)
-            return "python-control" if scope.rsplit("/", 1)[-1] in PYTHON_CONTROL_FILES else scope
+            return _UNIT_OF_FILE.get(scope.rsplit("/", 1)[-1], scope)
 
     return FilesSharingImports(config, log)
 
