@@ -61,6 +61,7 @@ SHARING_IMPORTS = {
 _UNIT_OF_FILE = {name: unit for unit, names in SHARING_IMPORTS.items() for name in names}
 
 
+@pytest.hookimpl(optionalhook=True)  # pytest-xdist's hook: without the plugin (-p no:xdist), not called
 def pytest_xdist_make_scheduler(config, log):
     if config.getoption("dist") != "loadfile":
         return None
