@@ -416,3 +416,23 @@ def test_a_run_of_an_fmu_without_a_loader_releases_pythonfmus_state_at_exit(fmu_
 
     ours = ctypes.CDLL(str(Path(extracted_fmu(fmu_path(fmu_dir, "plant"))) / binaries / "wmr_plant.so"))
     assert not hasattr(ours, "finalizePythonInterpreter")
+
+
+def test_the_release_at_exit_is_registered_once_per_pythonfmu_library_and_never_for_a_loader(fmu_dir, monkeypatch):
+    import ctypes
+    from pathlib import Path
+
+    from wmr_cosim.components.build import fmu_path
+    from wmr_cosim.orchestrator import slave
+
+    folder = Path(slave.extracted_fmu(fmu_path(fmu_dir, "disturbance"))) / "binaries" / "linux64"
+    registered = []
+    monkeypatch.setattr(slave.atexit, "register", registered.append)
+    monkeypatch.setattr(slave, "_RELEASES", {})
+    slave._release_pythonfmu_state_at_exit(ctypes.CDLL(str(folder / "wmr_disturbance.so")))  # the loader
+    assert registered == []
+    library = ctypes.CDLL(str(folder / "wmr_disturbance_pythonfmu.so"))  # pythonfmu's own
+    for _ in range(2):
+        slave._release_pythonfmu_state_at_exit(library)
+    assert len(registered) == 1 and registered[0] is library.finalizePythonInterpreter
+    assert (registered[0].argtypes, registered[0].restype) == ([], None)
