@@ -14,6 +14,7 @@ import json
 import os
 import shutil
 import tempfile
+import zipfile
 
 # Under mutmut (docs/mutation.md), which sets MUTANT_UNDER_TEST in every process of a run: the FMUs
 # built once for all the run's mutant processes (tests/mutation_store.py).
@@ -280,9 +281,27 @@ def set_(slave, **values):
     slave.setReal([slave.vr[n] for n in values], list(values.values()))
 
 
+def without_loader(source, target):
+    """A copy at ``target`` of the built FMU ``source`` whose binary is pythonfmu's own library (as an FMU
+    built without a C compiler, or another tool's pythonfmu FMU): no loader, no loader manifest."""
+    from wmr_cosim.components.fmu_slave import LOADER_MANIFEST
+
+    with zipfile.ZipFile(source) as z, zipfile.ZipFile(target, "w") as out:
+        real = next(name for name in z.namelist() if name.endswith("_pythonfmu.so"))
+        binary = real.removesuffix("_pythonfmu.so") + ".so"
+        for info in z.infolist():
+            if info.filename in (binary, f"resources/{LOADER_MANIFEST}"):
+                continue
+            data = z.read(info)
+            if info.filename == real:
+                info.filename = binary
+            out.writestr(info, data)
+    return target
+
+
 # A process that ran pythonfmu FMUs aborted at exit now and then, in native exit handlers after
 # Python's own: pythonfmu's library releases its state twice at exit, which the FMUs' loader now
-# prevents (README, "Aborts at exit"; FMUs built without a loader keep it).  The command line ends
+# prevents (README, "Aborts at exit"; for FMUs without one, the orchestrator).  The command line ends
 # with os._exit (wmr_cosim.cli.console); the test processes do the same once pytest is done, keeping their
 # status: the controller, and each pytest-xdist worker, whose results the controller has by then
 # (its interpreter's teardown took a second of the suite's end).

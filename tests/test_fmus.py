@@ -261,6 +261,16 @@ def test_build_skips_what_is_up_to_date(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["wmr_disturbance.fmu"]  # no partial files left
 
 
+def compiler_runs(monkeypatch):
+    """The commands the loader runs its compiler with from now on (a list that fills as they run)."""
+    from wmr_cosim.components import loader
+
+    calls = []
+    real_run = loader.subprocess.run
+    monkeypatch.setattr(loader.subprocess, "run", lambda command, **k: calls.append(command) or real_run(command, **k))
+    return calls
+
+
 def test_a_build_of_the_same_sources_is_the_same_fmu_identity_and_compiles_no_loader(tmp_path, monkeypatch):
     """The GUID is a UUID 5 of the build's fingerprint, so a second build elsewhere finds its loader in the
     user's cache; another build of other content gets another GUID."""
@@ -274,9 +284,7 @@ def test_a_build_of_the_same_sources_is_the_same_fmu_identity_and_compiles_no_lo
     first = build_fmu("disturbance", tmp_path / "a").path
     compiled = list((tmp_path / "cache" / "loaders").glob("*.so"))
     assert len(compiled) == 1
-    calls = []
-    real_run = loader.subprocess.run
-    monkeypatch.setattr(loader.subprocess, "run", lambda *a, **k: calls.append(a) or real_run(*a, **k))
+    calls = compiler_runs(monkeypatch)
     second = build_fmu("disturbance", tmp_path / "b").path
     assert calls == []  # the cached loader, no compiler
     guid = read_model_description(str(first)).guid
@@ -299,9 +307,7 @@ def test_the_loaders_code_is_compiled_once_and_each_fmu_links_its_table_to_it(tm
     disturbance = build_fmu("disturbance", tmp_path).path
     cache = tmp_path / "cache" / "loaders"
     assert len(list(cache.glob("*.o"))) == 1 and len(list(cache.glob("*.so"))) == 1
-    calls = []
-    real_run = loader.subprocess.run
-    monkeypatch.setattr(loader.subprocess, "run", lambda command, **k: calls.append(command) or real_run(command, **k))
+    calls = compiler_runs(monkeypatch)
     plant = build_fmu("plant", tmp_path).path
     assert len(calls) == 1 and "-c" not in calls[0] and "-shared" in calls[0], calls
     assert len(list(cache.glob("*.o"))) == 1 and len(list(cache.glob("*.so"))) == 2
@@ -322,9 +328,7 @@ def test_a_loader_naming_another_libpython_links_the_same_object(tmp_path, monke
     monkeypatch.setenv("WMR_COSIM_CACHE", str(tmp_path / "cache"))
     variables = [(0, "x", "Real", "output")]
     loader.compile_loader("wmr_plant", variables, tmp_path / "a.so", plan, tmp_path, "guid-a")
-    calls = []
-    real_run = loader.subprocess.run
-    monkeypatch.setattr(loader.subprocess, "run", lambda command, **k: calls.append(command) or real_run(command, **k))
+    calls = compiler_runs(monkeypatch)
     other = loader.LoaderPlan(plan.compiler, str(tmp_path / "libpython3.11.so.1.0"), "libpython9.9.so.1.0", None)
     loader.compile_loader("wmr_plant", variables, tmp_path / "b.so", other, tmp_path, "guid-a")
     assert len(calls) == 1 and "-c" not in calls[0] and "-shared" in calls[0], calls

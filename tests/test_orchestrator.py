@@ -383,10 +383,11 @@ def test_a_run_of_an_fmu_without_a_loader_releases_pythonfmus_state_at_exit(fmu_
     import subprocess
     from pathlib import Path
 
+    from conftest import without_loader
     from test_c_host import STATE_SYMBOL
 
     from wmr_cosim.components.build import fmu_path
-    from wmr_cosim.components.fmu_slave import LOADER_MANIFEST
+    from wmr_cosim.orchestrator.slave import extracted_fmu
     from wmr_cosim.ssp.paper_case import write_paper_case
 
     nm = shutil.which("nm")
@@ -394,17 +395,9 @@ def test_a_run_of_an_fmu_without_a_loader_releases_pythonfmus_state_at_exit(fmu_
         pytest.skip("no nm (Debian: binutils) to read the symbol table of pythonfmu's library")
     for name in ("pifc", "planner", "disturbance"):
         shutil.copy(fmu_path(fmu_dir, name), tmp_path)
-    binaries, real = "binaries/linux64", None
-    with zipfile.ZipFile(fmu_path(fmu_dir, "plant")) as z, zipfile.ZipFile(fmu_path(tmp_path, "plant"), "w") as out:
-        for info in z.infolist():
-            if info.filename in (f"{binaries}/wmr_plant.so", f"resources/{LOADER_MANIFEST}"):
-                continue
-            data = z.read(info)
-            if info.filename == f"{binaries}/wmr_plant_pythonfmu.so":
-                real = tmp_path / "pythonfmu.so"
-                real.write_bytes(data)
-                info.filename = f"{binaries}/wmr_plant.so"
-            out.writestr(info, data)
+    without_loader(fmu_path(fmu_dir, "plant"), fmu_path(tmp_path, "plant"))
+    binaries = Path(extracted_fmu(fmu_path(fmu_dir, "plant"))) / "binaries" / "linux64"
+    real = binaries / "wmr_plant_pythonfmu.so"  # the binary of the copy without a loader
     symbols = subprocess.run([nm, "--defined-only", str(real)], capture_output=True, text=True, check=True).stdout
     offsets = [line.split()[0] for line in symbols.splitlines() if line.endswith(f" {STATE_SYMBOL}")]
     assert len(offsets) == 1
@@ -412,10 +405,7 @@ def test_a_run_of_an_fmu_without_a_loader_releases_pythonfmus_state_at_exit(fmu_
                            offsets[0]], capture_output=True, text=True, timeout=120)
     assert (done.returncode, done.stdout) == (0, "released\n"), done.stderr[-2000:]
     # this project's loader hides pythonfmu's library and releases its state itself (python_host.h)
-    from wmr_cosim.orchestrator.slave import extracted_fmu
-
-    ours = ctypes.CDLL(str(Path(extracted_fmu(fmu_path(fmu_dir, "plant"))) / binaries / "wmr_plant.so"))
-    assert not hasattr(ours, "finalizePythonInterpreter")
+    assert not hasattr(ctypes.CDLL(str(binaries / "wmr_plant.so")), "finalizePythonInterpreter")
 
 
 def test_the_release_at_exit_is_registered_once_per_pythonfmu_library_and_never_for_a_loader(fmu_dir, monkeypatch):
@@ -428,7 +418,7 @@ def test_the_release_at_exit_is_registered_once_per_pythonfmu_library_and_never_
     folder = Path(slave.extracted_fmu(fmu_path(fmu_dir, "disturbance"))) / "binaries" / "linux64"
     registered = []
     monkeypatch.setattr(slave.atexit, "register", registered.append)
-    monkeypatch.setattr(slave, "_RELEASES", {})
+    monkeypatch.setattr(slave, "_RELEASED", set())
     slave._release_pythonfmu_state_at_exit(ctypes.CDLL(str(folder / "wmr_disturbance.so")))  # the loader
     assert registered == []
     library = ctypes.CDLL(str(folder / "wmr_disturbance_pythonfmu.so"))  # pythonfmu's own

@@ -99,23 +99,11 @@ def test_an_fmi3_fmu_without_this_projects_loader_steps_in_pythons_loop(fmu_dir,
     """The FMI 3.0 PI-FC with pythonfmu3's own library as its binary (no loader, so none of its calls in
     FMI 2.0's shape): the master calls fmi3SetFloat64/DoStep/GetFloat64 through closures, in its Python
     loop, and the run is the same."""
-    import zipfile
-
-    from wmr_cosim.components.fmu_slave import LOADER_MANIFEST
+    from conftest import without_loader
 
     for name, folder in (("plant", fmu3_dir), ("planner", fmu_dir), ("disturbance", fmu3_dir)):
         shutil.copy(fmu_path(folder, name), tmp_path)
-    source, target = fmu_path(fmu3_dir, "pifc"), fmu_path(tmp_path, "pifc")
-    binaries = "binaries/x86_64-linux"
-    with zipfile.ZipFile(source) as z, zipfile.ZipFile(target, "w") as out:
-        assert f"{binaries}/wmr_pifc_pythonfmu.so" in z.namelist()
-        for info in z.infolist():
-            if info.filename in (f"{binaries}/wmr_pifc.so", f"resources/{LOADER_MANIFEST}"):
-                continue
-            data = z.read(info)
-            if info.filename == f"{binaries}/wmr_pifc_pythonfmu.so":
-                info.filename = f"{binaries}/wmr_pifc.so"
-            out.writestr(info, data)
+    without_loader(fmu_path(fmu3_dir, "pifc"), fmu_path(tmp_path, "pifc"))
     result, seen = loops_seen(monkeypatch, write_paper_case(tmp_path).path, stop_time=100.0)  # 1000 steps of the loop
     assert seen == {"python"}
     reference = runs["gauss-seidel", False]
