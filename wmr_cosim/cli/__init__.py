@@ -96,7 +96,8 @@ def console():
     FMUs' pythonfmu library), which the results do not need: the process once aborted
     there in about one run in three on a terminal ("corrupted double-linked list"), after the
     run had succeeded, from pythonfmu's library releasing its state twice at exit.  The FMUs'
-    loader now prevents that (README, "Aborts at exit"); an FMU built without a loader does not.
+    loader now prevents that (README, "Aborts at exit"), and for an FMU without one the
+    orchestrator's exit function does (wmr_cosim.orchestrator.slave).
     """
     status = main()
     try:

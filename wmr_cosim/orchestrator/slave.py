@@ -177,7 +177,7 @@ class _FunctionsReadOnce:
             self._functions[name] = function
 
 
-_RELEASES = {}  # library handle -> pythonfmu's finalizePythonInterpreter, called at exit
+_RELEASED = set()  # the handles of the pythonfmu libraries whose state is released at exit
 
 
 def _release_pythonfmu_state_at_exit(library):
@@ -188,17 +188,17 @@ def _release_pythonfmu_state_at_exit(library):
     second release of freed memory, an abort now and then at exit (README, "Aborts at exit"). This
     project's FMUs have a loader that releases the state first; an FMU without one (built where
     there was no C compiler, or another tool's pythonfmu FMU) exports ``finalizePythonInterpreter``
-    itself. Called here, at Python's exit, it empties the pointer before both of the library's
-    releases, which then find nothing to release. Without Python's exit (``os._exit``, as the
-    ``wmr-cosim`` command ends) none of the three runs.
+    itself. Called from Python's exit functions, it empties the pointer before both of the
+    library's releases, which then find nothing to release. (The ``wmr-cosim`` command runs the
+    exit functions and then ends with ``os._exit``: this release runs there, the library's do not.)
     """
     try:
         release = library.finalizePythonInterpreter  # a loader's library hides it: it does this itself
     except AttributeError:
         return
-    if library._handle not in _RELEASES:
+    if library._handle not in _RELEASED:
+        _RELEASED.add(library._handle)
         release.argtypes, release.restype = [], None
-        _RELEASES[library._handle] = release
         atexit.register(release)
 
 
