@@ -26,13 +26,17 @@ def paper_ssp(fmu_dir):
     return write_paper_case(fmu_dir).path
 
 
+def _cpu_time(pid):
+    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
+
+
 def _wait_for_cpu(pid, seconds, timeout=60.0):
-    """Until the process has used ``seconds`` of CPU time (however loaded the machine is)."""
-    tick = os.sysconf("SC_CLK_TCK")
+    """Until the process has used ``seconds`` more of CPU time (however loaded the machine is)."""
+    until = _cpu_time(pid) + seconds
     wait = threading.Event()
     for _ in range(int(timeout / 0.02)):
-        fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
-        if (int(fields[11]) + int(fields[12])) / tick >= seconds:  # utime + stime
+        if _cpu_time(pid) >= until:
             return
         wait.wait(0.02)
     raise AssertionError(f"process {pid} used less than {seconds} s of CPU in {timeout} s")
@@ -51,7 +55,8 @@ def test_a_signal_stops_the_run_and_keeps_what_it_computed(paper_ssp, tmp_path, 
     try:
         assert "1000000 steps" in process.stdout.readline()  # printed once the FMUs are unpacked and checked
         assert any(tmp.glob("wmr_ssp_*"))  # the SSP is unpacked for the run (the FMUs in the user's cache)
-        _wait_for_cpu(process.pid, 0.7)  # imports and instantiation take about 0.4 s of CPU (the FMUs unpacked), then it steps
+        # instantiating the FMUs takes about 0.05 s of CPU after that line, then it steps (20 us a step)
+        _wait_for_cpu(process.pid, 0.15)
         process.send_signal(signum)
         _, err = process.communicate(timeout=30)
     finally:

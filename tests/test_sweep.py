@@ -150,6 +150,24 @@ def test_resume_refuses_another_plan(paper_ssp, tmp_path, capsys):
     assert "holds another sweep (grid differ)" in capsys.readouterr().err
 
 
+def _all_exit(psutil, processes, timeout):
+    """Whether every process has exited within ``timeout`` s. An exited process whose parent is gone
+    waits as a zombie (it runs nothing and holds nothing) until the machine's init collects it: that
+    is init's timing (here up to a second later), not the sweep's, so a zombie counts as exited."""
+    deadline = time.monotonic() + timeout
+    while True:
+        running = []
+        for p in processes:
+            try:
+                if p.status() != psutil.STATUS_ZOMBIE:
+                    running.append(p)
+            except psutil.NoSuchProcess:
+                pass
+        if not running or time.monotonic() > deadline:
+            return not running
+        time.sleep(0.02)
+
+
 def test_ctrl_c_keeps_the_finished_rows_leaves_no_worker_and_resume_finishes_the_same_table(paper_ssp, tmp_path):
     psutil = pytest.importorskip("psutil")
     out = tmp_path / "out"
@@ -171,8 +189,7 @@ def test_ctrl_c_keeps_the_finished_rows_leaves_no_worker_and_resume_finishes_the
     err = process.stderr.read()
     assert status == 130, err
     assert "interrupted (SIGINT)" in err and "--resume runs the others" in err and "Traceback" not in err, err
-    gone, alive = psutil.wait_procs(children, timeout=10)
-    assert not alive
+    assert _all_exit(psutil, children, timeout=10)
     kept = read_sweep_csv(csv)
     assert 3 <= len(kept) < 40 and list(kept.index) == sorted(kept.index)
     assert main([*args, "--resume", "--scheduler", "synchronous"]) == 0
