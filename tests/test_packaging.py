@@ -1,4 +1,4 @@
-"""What a non-editable install ships: every module is in a package setuptools finds."""
+"""What an install ships: every module is in a package setuptools finds, the license with it."""
 
 from pathlib import Path
 
@@ -22,3 +22,15 @@ def test_component_readmes_are_package_data():
     assert "*.md" in config["tool"]["setuptools"]["package-data"]["*"]
     for name in ("plant", "pifc", "planner", "disturbance"):
         assert (ROOT / "wmr_cosim" / "components" / f"{name}_fmu" / "README.md").is_file()
+
+
+def test_the_license_declared_ships_with_the_package():
+    """The metadata names the license by its SPDX expression and carries its text (PEP 639)."""
+    from importlib.metadata import distribution
+
+    dist = distribution("wmr-cosim")
+    assert dist.metadata["License-Expression"] == "MIT"
+    assert dist.metadata.get_all("License-File") == ["LICENSE"]
+    shipped = next(f for f in dist.files if f.name == "LICENSE")
+    assert shipped.read_text() == (ROOT / "LICENSE").read_text()
+    assert (ROOT / "LICENSE").read_text().startswith("MIT License\n")
