@@ -329,7 +329,7 @@ def test_fmu_libraries_stay_loaded_and_are_reused(paper_ssp):
 
 
 @pytest.mark.parametrize("generation", [2, 3])
-def test_each_slave_gets_the_function_types_fmpy_reads(fmu_dir, fmu3_dir, generation):
+def test_each_slave_gets_the_function_types_fmpy_reads(fmu_dir, fmu3_dir, generation, monkeypatch):
     """The signatures fmpy reads for every instance, read once per class: a later instance's functions
     are its own library's, with the argument and result types a plain fmpy slave of that FMU gets."""
     from fmpy import read_model_description
@@ -341,7 +341,13 @@ def test_each_slave_gets_the_function_types_fmpy_reads(fmu_dir, fmu3_dir, genera
 
     path = fmu_path(fmu_dir if generation == 2 else fmu3_dir, "plant")
     md = read_model_description(str(path))
+    base, ours = (FMU2Slave, slave.FMU2SlaveReadOnce) if generation == 2 else (FMU3Slave, slave.FMU3SlaveReadOnce)
+    readings = []
+    fmpys = base._loadFunctions
+    monkeypatch.setattr(base, "_loadFunctions", lambda self: readings.append(self) or fmpys(self))
+    monkeypatch.setattr(ours, "_signatures", None)  # as in a new process
     made = [slave.FmuSlave(f"p{i}", path, md, slave.FmiLog()).fmu for i in range(2)]
+    assert readings == made[:1]  # fmpy's reading for the first instance only
     plain = (FMU2Slave if generation == 2 else FMU3Slave)(
         guid=md.guid, unzipDirectory=slave.extracted_fmu(path), modelIdentifier=md.coSimulation.modelIdentifier)
     assert len(plain._functions) >= 34  # FMI 2.0 co-simulation has 34, FMI 3.0 more
