@@ -149,6 +149,19 @@ def test_a_user_error_is_the_exit_status_of_the_process(tmp_path):
     assert r.stdout == "" and not (tmp_path / "o" / "results.csv").exists()
 
 
+def test_a_bad_ssp_is_refused_before_the_figures_library_is_imported(tmp_path):
+    """A refusal comes in a tenth of a second, not after matplotlib's import (0.3 s): a run that draws
+    imports it once its system is checked."""
+    code = ("import sys\n"
+            "from wmr_cosim.cli import main\n"
+            "status = main(sys.argv[1:])\n"
+            "print(status, 'matplotlib' in sys.modules)\n")
+    refused = subprocess.run([sys.executable, "-c", code, "run", "missing.ssp", "--out", str(tmp_path / "o")],
+                             capture_output=True, text=True, cwd=tmp_path)
+    assert refused.stdout.split() == ["2", "False"], refused.stderr
+    assert "missing.ssp: no such file or folder" in refused.stderr
+
+
 @pytest.mark.parametrize("command", ["build", "run", "tune", "design", "sensitivity"])
 def test_every_subcommand_has_help(command, capsys):
     status, stdout, _ = wmr_here(capsys, command, "--help")

@@ -143,7 +143,7 @@ def _run(args, stop):
     limits = parse_limits(args.unpack_limits) if args.unpack_limits is not None else None
     drawn = []  # what the figures may write, replaced with the results as one set
     if not args.no_plots or args.animate:
-        from ..figures import run as run_figures  # matplotlib: only for a run that draws
+        from ..figures import run as run_figures  # the figures' names; matplotlib once the system is checked
 
         drawn = [*(() if args.no_plots else run_figures.FIGURES.values()),
                  *((run_figures.ANIMATION,) if args.animate else ())]
@@ -154,6 +154,8 @@ def _run(args, stop):
     say = (lambda *a: None) if quiet else print
 
     def on_ready(system, settings):
+        if drawn:  # a bad SSP is refused without it (0.3 s), a broken install before the run, not after it
+            import matplotlib.figure  # noqa: F401
         for w in system.warnings:
             print(f"warning: {w}", file=sys.stderr)
         if system.unconnected and not quiet:

@@ -9,8 +9,6 @@ is drawn can be read back from the artists; :func:`save_figure` writes it as a P
 at :data:`DPI`, atomically, so that a failed run never leaves a partial file.
 """
 
-from matplotlib.figure import Figure
-
 from ..fileio import atomic_write
 
 __all__ = ["DPI", "new_figure", "save_figure"]
@@ -24,6 +22,8 @@ def new_figure(width, height, rows=1, cols=1, constrained=False):
     ``axes`` is always 2-D (``axes[0, 0]`` for a single one); ``constrained`` lays the
     figure out with matplotlib's constrained layout.
     """
+    from matplotlib.figure import Figure  # here: the names of the figures are known without matplotlib (0.3 s)
+
     fig = Figure(figsize=(width, height), layout="constrained" if constrained else None)
     return fig, fig.subplots(rows, cols, squeeze=False)
 
