@@ -260,7 +260,7 @@ def test_an_fmu_whose_python_fails_at_import_is_refused_with_its_message(paper_s
         return info, python + data if entry else data
     ssp = rewrite_zip(paper_ssp, tmp_path / "bad.ssp", in_fmu(PIFC, before_the_entry_module))
     r = subprocess.run([sys.executable, "-m", "wmr_cosim", "run", str(ssp), "--out", str(tmp_path / "o"),
-                        "--stop-time", "1"], capture_output=True, text=True)
+                        "--stop-time", "1", "--no-plots"], capture_output=True, text=True)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert r.stderr.count("\n") == 1 and "pifc_v: wmr_pifc.fmu cannot be instantiated" in r.stderr, r.stderr
     assert culprit in r.stderr and not (tmp_path / "o" / "results.csv").exists()
