@@ -301,3 +301,12 @@ def test_reference_filter_step_response_is_monotone_where_the_theory_says(case, 
         assert rises.min() >= -1e-13 and y.max() <= 1.0 + 1e-12
     elif beta <= 5.5:
         assert rises.min() < -1e-6
+
+
+def test_hypothesis_is_loaded_as_installed_not_rewritten_by_pytest():
+    """conftest.pytest_configure: pytest compiled hypothesis's modules anew in every worker (0.5 s each)."""
+    import hypothesis.core
+    from _pytest.assertion.rewrite import AssertionRewritingHook
+
+    assert not isinstance(hypothesis.core.__spec__.loader, AssertionRewritingHook)
+    assert not isinstance(st.__spec__.loader, AssertionRewritingHook)
