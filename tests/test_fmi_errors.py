@@ -114,7 +114,12 @@ def test_lists_of_value_references_a_host_alternates_each_reach_their_own_variab
             message="fmi2SetReal: parameter beta is fixed: it cannot change after initialization")
 
 
-@given(st.lists(st.text(min_size=1, max_size=12), unique=True, max_size=8))
+# Every code point but the surrogates, as st.text() draws by default; named so, hypothesis skips the table of
+# Unicode's categories it builds for its default (1.2 s, kept in .hypothesis/, so in a fresh clone at every run).
+ANY_CHARACTER = st.characters(exclude_categories=("Cs",))
+
+
+@given(st.lists(st.text(ANY_CHARACTER, min_size=1, max_size=12), unique=True, max_size=8))
 def test_the_slaves_assigner_sets_what_dict_update_of_zip_sets(names):
     """fmu_slave.assigner makes ``d[n0], d[n1], ... = values`` from the names' repr: any name is a key."""
     names = tuple(names)

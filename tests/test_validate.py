@@ -110,10 +110,13 @@ def fmpy_rejects(names):
 
 # The expression with each repetition bounded: the names stay short, fmpy's parser taking 0.5 ms a character.
 SHORT_PLAIN_NAME = PLAIN_STRUCTURED_NAME.pattern.replace("*", "{0,3}").replace("+", "{1,3}")
+# What the expression can match is ASCII: told so, hypothesis skips the table of Unicode's categories
+# it builds otherwise (1.2 s, kept in .hypothesis/, so in a fresh clone at every run).
+ASCII = st.characters(codec="ascii")
 
 
 @settings(max_examples=15, deadline=None)  # each example builds fmpy's Earley parser anew (17 ms)
-@given(st.lists(st.from_regex(SHORT_PLAIN_NAME, fullmatch=True), min_size=1, max_size=15))
+@given(st.lists(st.from_regex(SHORT_PLAIN_NAME, fullmatch=True, alphabet=ASCII), min_size=1, max_size=15))
 def test_every_plain_structured_name_is_one_fmpys_grammar_accepts(names):
     assert all(PLAIN_STRUCTURED_NAME.fullmatch(name) for name in names)
     assert fmpy_rejects(names) == []
