@@ -316,7 +316,7 @@ def _mutant_process():
 def pytest_configure(config):
     # pytest rewrites the asserts of every module of a plugin's distribution, so all of hypothesis's,
     # and keeps what it compiles only where bytecode may be written: with PYTHONDONTWRITEBYTECODE
-    # (this machine's setting, and CI's) every worker compiled hypothesis from its sources again,
+    # (this machine's setting) every worker compiled hypothesis from its sources again,
     # 0.5 s of each one's start. Its asserts are its own, not the tests'. (pytest's set of names to
     # rewrite is not public: if it goes, this does nothing, and test_properties.py says so.)
     names = getattr(getattr(config.pluginmanager, "rewrite_hook", None), "_must_rewrite", None)

@@ -150,6 +150,30 @@ def test_resume_refuses_another_plan(paper_ssp, tmp_path, capsys):
     assert "holds another sweep (grid differ)" in capsys.readouterr().err
 
 
+def test_a_sweep_that_draws_imports_matplotlib_before_its_runs_and_one_that_does_not_never(paper_ssp, tmp_path):
+    """A broken install stops a sweep before its runs, not after them; --no-plots spares the import (0.3 s).
+    In a fresh process, each sweep stopped as its runs would start."""
+    code = f"""
+import sys
+from wmr_cosim.cli import main
+from wmr_cosim.sweep import runner
+class Started(Exception):
+    pass
+def run(self, *args, **kwargs):
+    print("matplotlib" in sys.modules)
+    raise Started
+runner._Executor.run = run
+common = ["sweep", {str(paper_ssp)!r}, "--grid", "plant.k_p1=1,1.1", "--scheduler", "synchronous", "--quiet"]
+for out, more in (("a", ["--no-plots"]), ("b", [])):
+    try:
+        main([*common, "--out", {str(tmp_path)!r} + "/" + out, *more])
+    except Started:
+        pass
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.stdout.split() == ["False", "True"], done.stderr
+
+
 def _all_exit(psutil, processes, timeout):
     """Whether every process has exited within ``timeout`` s. An exited process whose parent is gone
     waits as a zombie (it runs nothing and holds nothing) until the machine's init collects it: that

@@ -495,6 +495,8 @@ def sweep(ssp, out=None, grid=(), ranges=(), monte_carlo=(), samples=None, seed=
         from .plots import FIGURES
 
         out = ensure_output_dir(out, (SWEEP_CSV, SWEEP_JSON, *FIGURES)) or Path(out)
+        if plots:  # a broken install stops the sweep before its runs, not after them
+            import matplotlib.figure  # noqa: F401
     kept = _kept_rows(out, plan.table, columns, spec) if (resume and out is not None) else {}
     if out is not None:
         write_json(out / SWEEP_JSON, {"plan": spec, "status": "running"})
