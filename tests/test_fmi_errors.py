@@ -62,7 +62,7 @@ def test_every_mistake_is_an_error_and_the_instance_completes_its_run(fmu_dir, h
     refused(host, s.setReal, [vr["beta"]], [5.0],
             message="fmi2SetReal: parameter beta is fixed: it cannot change after initialization")
     refused(host, s.setupExperiment, 0.0, message="fmi2SetupExperiment is not allowed in step mode")
-    refused(host, s.doStep, 0.0, 0.05, message="communication step 0.05 s is not a whole multiple of the sampling period h = 0.1 s")
+    refused(host, s.doStep, 0.0, 0.05, message="communication step 0.05 s (0.5 h) at t = 0.0 s is not a whole multiple of the sampling period h = 0.1 s")
     refused(host, s.doStep, 0.0, -0.1, message="the step must be finite and > 0")
     refused(host, s.doStep, 0.0, math.nan, message="the step must be finite and > 0")
     set_(s, r=math.nan)

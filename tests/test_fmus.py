@@ -141,12 +141,12 @@ def test_wrong_communication_step_is_refused_with_both_values(fmu_dir, host):
     s = host.instantiate(fmu_path(fmu_dir, "pifc"), "C-1")
     with pytest.raises(FMICallException, match="error"):
         s.doStep(0.0, 0.05)
-    assert "communication step 0.05 s is not a whole multiple of the sampling period h = 0.1 s" in host.text()
+    assert "communication step 0.05 s (0.5 h) at t = 0.0 s is not a whole multiple of the sampling period h = 0.1 s" in host.text()
     s.doStep(0.0, 0.1)  # nothing changed: the right step still works
     p = host.instantiate(fmu_path(fmu_dir, "planner"), "planner")
     with pytest.raises(FMICallException, match="error"):
         p.doStep(0.0, 1.05)
-    assert "communication step 1.05 s is not a whole multiple of the sampling period h = 0.1 s" in host.text()
+    assert "communication step 1.05 s (10.5 h) at t = 0.0 s is not a whole multiple of the sampling period h = 0.1 s" in host.text()
 
 
 BAD_PARAMETERS = [

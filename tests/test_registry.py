@@ -91,8 +91,8 @@ def test_the_velocity_loop_matches_a_loop_of_the_core_functions(velocity_ssp):
 
 
 def test_in_process_refuses_a_step_the_sampled_blocks_cannot_take(velocity_ssp):
-    with pytest.raises(UserError, match=r"pifc_v: communication step 0.15 s is not a whole multiple of the "
-                                         r"sampling period h = 0.1 s"):
+    with pytest.raises(UserError, match=r"pifc_v: communication step 0.15 s \(1.5 h\) at t = 0.0 s is not a whole "
+                                         r"multiple of the sampling period h = 0.1 s"):
         simulate_ssp(velocity_ssp, step_size=0.15, in_process=True)
 
 

@@ -6,6 +6,7 @@ and the inputs held, by the host.  Any other step is refused and changes nothing
 """
 
 import math
+import re
 
 import pytest
 from fmpy.fmi1 import FMICallException
@@ -88,8 +89,9 @@ def test_a_step_that_is_no_whole_multiple_is_refused_and_changes_nothing(fmu_dir
         refused.doStep(H, 0.25)
     # pythonfmu returns fmi2Discard for a refused step; the FMU's loader makes it fmi2Error.
     assert e.value.status in (2, 3)
-    assert ("communication step 0.25 s is not a whole multiple of the sampling period h = 0.1 s: this component "
-            "samples at h and accepts N h (N = 1, 2, ...); the nearest allowed steps are 0.2 s or 0.3 s") in host.text()
+    assert ("communication step 0.25 s (2.5 h) at t = 0.1 s is not a whole multiple of the sampling period h = 0.1 s "
+            "within 3.5e-10 s: this component samples at h and accepts N h (N = 1, 2, ...); the nearest allowed steps "
+            "are 0.2 s or 0.3 s") in host.text()
     assert get(refused, *outputs) == get(twin, *outputs)
     # the instance is still usable: a whole run on it, equal to the twin that was never refused
     t = H
@@ -123,7 +125,8 @@ def initialized_pifc():
 ])
 def test_refusal_names_the_step_h_and_the_nearest_allowed_steps(step, nearest):
     s = initialized_pifc()
-    with pytest.raises(StepRefused, match=f"communication step {step:g} s is not a whole multiple of the sampling "
+    with pytest.raises(StepRefused, match=re.escape(f"communication step {step!r} s") + r"( \([0-9.e+-]+ h\))? "
+                                          r"at t = 0.0 s is not a whole multiple of the sampling "
                                           r"period h = 0.1 s.*" + nearest + "$"):
         samples_in_step(step, 0.1)
     assert s.do_step(0.0, step) is False

@@ -96,7 +96,9 @@ def interface_table(variables):
 
 # -- the declaration -------------------------------------------------------------------------
 
-# Relative tolerance when comparing a communication step with a sampling period.
+# Relative tolerance when comparing a communication step with N sampling periods: relative to the
+# larger of the step and the time it ends at.  A host that accumulates its time (t += h) hands steps
+# that are off by a few ulps of t, not of h: at t = 1000 s, 2e-10 s (OMSimulator, fmuCheck).
 COMMUNICATION_STEP_TOLERANCE = 1e-9
 
 
@@ -104,21 +106,28 @@ class StepRefused(Exception):
     """A step cannot be done as asked; nothing changed (an FMU reports it as fmi2Error)."""
 
 
-def samples_in_step(step_size, h):
-    """N for a communication step of N h (N a whole number >= 1); any other step is refused.
+def samples_in_step(step_size, h, t=0.0):
+    """N for a communication step from ``t`` of N h (N a whole number >= 0); any other step is refused.
 
     A sampled component given N h takes N samples with its inputs held over the step
     (docs/cosimulation.md): it is a sampled block behind a zero-order hold at the
-    communication step.
+    communication step.  The step is N h within :data:`COMMUNICATION_STEP_TOLERANCE` of the
+    larger of ``step_size`` and ``|t + step_size|``; N = 0 is a remainder that small (a host
+    that accumulated its time and ends with what is left to its stop time), which takes no
+    sample and changes nothing.  At t = 0 a step takes at least one sample.
     """
-    n = round(step_size / h) if step_size > 0.0 and math.isfinite(step_size) else 0
-    if n >= 1 and abs(step_size - n * h) <= COMMUNICATION_STEP_TOLERANCE * step_size:
+    finite = step_size > 0.0 and math.isfinite(step_size) and math.isfinite(t)
+    tolerance = COMMUNICATION_STEP_TOLERANCE * max(step_size, abs(t + step_size)) if finite else 0.0
+    n = round(step_size / h) if finite else 0
+    if finite and abs(step_size - n * h) <= tolerance < 0.5 * h:
         return n
     below = math.floor(step_size / h) if n else 0
     nearest = f"{below * h:g} s or {(below + 1) * h:g} s" if below >= 1 else f"{h:g} s"
+    ratio, within = (f" ({step_size / h:.10g} h)", f" within {tolerance:.3g} s") if finite else ("", "")
     raise StepRefused(
-        f"communication step {step_size:g} s is not a whole multiple of the sampling period h = {h:g} s: "
-        f"this component samples at h and accepts N h (N = 1, 2, ...); the nearest allowed steps are {nearest}"
+        f"communication step {step_size!r} s{ratio} at t = {t!r} s is not a whole multiple of the sampling "
+        f"period h = {h!r} s{within}: this component samples at h and accepts N h "
+        f"(N = 1, 2, ...); the nearest allowed steps are {nearest}"
     )
 
 
@@ -130,10 +139,14 @@ class Block:
     the component's output variables; :meth:`step` advances over one communication step with
     the inputs (in the order of the input variables) held.  A sampled block sets
     ``sampling_period`` and defines :meth:`sample` (one sample at ``t``); a step of N h takes N
-    samples, any other step is refused.  A continuous block defines :meth:`advance`.
+    samples (none for a remainder of a few ulps of the time, :func:`samples_in_step`), any other
+    step is refused.  A continuous block defines :meth:`advance`.
     """
 
     sampling_period = None  # s, for a sampled block
+    # Output name -> the inputs its value at the end of initialization depends on (FMI's InitialUnknowns
+    # dependencies; any output may depend on any parameter).  An output not named depends on no input.
+    initial_dependencies = {}
 
     @staticmethod
     def core(values):
@@ -179,7 +192,9 @@ class Block:
             return self.advance(t, step_size, inputs)
         if abs(step_size - h) <= COMMUNICATION_STEP_TOLERANCE * h:
             return self.sample(t, inputs)
-        n = samples_in_step(step_size, h)
+        n = samples_in_step(step_size, h, t)
+        if n == 0:  # what was left of an accumulated time: the outputs held
+            return self.outputs()
         for i in range(n - 1):
             self.sample(t + i * h, inputs)
         return self.sample(t + (n - 1) * h, inputs)
@@ -230,6 +245,18 @@ class Component:
     def defaults(self):
         """Parameter and input values when a host sets none: the start values of the table."""
         return {v.name: v.start for v in self.variables if v.causality in ("parameter", "input")}
+
+    def initial_unknowns(self):
+        """The outputs and calculated parameters, each with the knowns of initialization it depends on: name -> names.
+
+        The knowns are the parameters and, for an output, the inputs of the block's
+        ``initial_dependencies`` (FMI 2.0 section 3.2.2 / FMI 3.0 section 2.4.8: no such list
+        reads "depends on every known", inputs included, which makes a host see algebraic loops).
+        """
+        parameters = self.names("parameter")
+        declared = self.block.initial_dependencies
+        return {v.name: parameters + tuple(declared.get(v.name, ())) for v in self.variables
+                if v.causality in ("output", "calculatedParameter")}
 
     def parameter_defaults(self):
         return {v.name: v.start for v in self.variables if v.causality == "parameter"}
