@@ -17,9 +17,10 @@ from ..interface import Block, Component, integer_parameter, parameter, real_inp
 
 __all__ = ["COMPONENT", "PositioningBlock", "parameter_values"]
 
-# Stop time of the FMU's DefaultExperiment, for a host that runs it alone: a minute of the estimate of a robot
-# standing at the inputs' start pose (frames, latency, noise), the link lost from 30 s to 40 s.
-_STOP_TIME = 60.0
+# Stop time of the FMU's DefaultExperiment, for a host that runs it alone: 50 s of the estimate of a robot
+# standing at the inputs' start pose (frames, latency, noise), the link lost from 30 s to 40 s.  A whole
+# multiple of 500 h, as the PI-FC's (the FMU Compliance Checker's step with no option is stopTime / 500).
+_STOP_TIME = 50.0
 _DEFAULTS = replace(POSITIONING, loss_intervals=((30.0, 40.0),), odometry_fallback=0)
 _DESCRIPTION = (
     "Camera positioning of the Intelligent Space: frames every camera_period (a whole multiple of h) "
@@ -78,6 +79,9 @@ _STATE_KEYS = ("k", "estimate", "valid", "source", "link_up", "random_up", "last
 
 class PositioningBlock(Block):
     """:class:`~wmr_cosim.core.positioning.CameraPositioning`: one step per h, inputs x, y, theta, v, omega."""
+
+    # Before the first frame the estimate is the pose at the end of initialization.
+    initial_dependencies = {"x_m": ("x",), "y_m": ("y",), "theta_m": ("theta",)}
 
     @staticmethod
     def core(values):

@@ -6,8 +6,10 @@ from ..interface import Block, Component, calculated_parameter, integer_paramete
 
 __all__ = ["COMPONENT", "PIFCBlock"]
 
-# Stop time of the FMU's DefaultExperiment, for a host that runs it alone: a minute of the response to a unit reference with y = 0 (no plant): filter and integral action.
-_STOP_TIME = 60.0
+# Stop time of the FMU's DefaultExperiment, for a host that runs it alone: 50 s of the response to a unit
+# reference with y = 0 (no plant): filter and integral action.  A whole multiple of 500 h: the FMU Compliance
+# Checker with no option steps by stopTime / 500, whatever the DefaultExperiment's stepSize.
+_STOP_TIME = 50.0
 _DESCRIPTION = (
     "PI-fuzzy controller with integration of the control signal and reference filter (Fig. 4), "
     "tuned by the Extended Symmetrical Optimum method (12), (18), (19). Samples its inputs at the "
