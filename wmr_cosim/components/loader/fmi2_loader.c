@@ -29,7 +29,10 @@
  *  - is never unloaded (-z nodelete), nor is pythonfmu's library or libpython: unloading them
  *    corrupts the heap of the process;
  *  - releases pythonfmu's interpreter state from an exit handler of its own, before pythonfmu's
- *    library would release it twice (python_host.h).
+ *    library would release it twice (python_host.h);
+ *  - once the interpreter is gone (finalized by a host that makes FMI calls after it, or its state
+ *    released at exit), calls nothing of pythonfmu's: fmi2Terminate and fmi2FreeInstance return
+ *    and release only what is the loader's, every other call is fmi2Error with a log line.
  *
  * Compiled once by wmr_cosim.components.loader, and linked with each FMU's generated table (table.h).
  */
@@ -143,9 +146,10 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     pthread_once(&load_once, load);
-    if (load_error[0]) {
+    const char *why = cannot_instantiate();
+    if (why) {
         instance host_only = {.host = *functions, .name = (char *)name};
-        say(&host_only, fmi2Fatal, "logStatusFatal", "%s: %s", WMR_MODEL_NAME, load_error);
+        say(&host_only, fmi2Fatal, "logStatusFatal", "%s: %s", WMR_MODEL_NAME, why);
         return NULL;
     }
     if (fmuType != fmi2CoSimulation) {
@@ -177,7 +181,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 void fmi2FreeInstance(fmi2Component c) {
     instance *w = (instance *)c;
     if (!w) return;
-    if (w->phase != LOST) real.fmi2FreeInstance(w->inner);
+    if (!outlived(w) && w->phase != LOST) real.fmi2FreeInstance(w->inner);
     free(w->name);
     free(w);
 }
@@ -223,6 +227,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
 
 fmi2Status fmi2Terminate(fmi2Component c) {
     instance *w = (instance *)c;
+    if (outlived(w)) return fmi2OK;
     fmi2Status s = in_phase(w, "fmi2Terminate", IN(STEPPING));
     if (s != fmi2OK) return s;
     return moved(w, real.fmi2Terminate(w->inner), TERMINATED);

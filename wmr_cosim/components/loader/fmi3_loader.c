@@ -29,7 +29,8 @@
  *  - after fmi3Fatal, frees nothing in fmi3FreeInstance;
  *  - is never unloaded (-z nodelete), nor is pythonfmu3's library or libpython;
  *  - releases pythonfmu3's interpreter state from an exit handler of its own, before pythonfmu3's
- *    library would release it twice (python_host.h).
+ *    library would release it twice (python_host.h);
+ *  - once the interpreter is gone, calls nothing of pythonfmu3's (fmi2_loader.c says how).
  *
  * Compiled once by wmr_cosim.components.loader, and linked with each FMU's generated table (table.h).
  */
@@ -137,8 +138,9 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
         return NULL;
     }
     pthread_once(&load_once, load);
-    if (load_error[0]) {
-        say(&host_only, fmi3Fatal, "logStatusFatal", "%s: %s", WMR_MODEL_NAME, load_error);
+    const char *why = cannot_instantiate();
+    if (why) {
+        say(&host_only, fmi3Fatal, "logStatusFatal", "%s: %s", WMR_MODEL_NAME, why);
         return NULL;
     }
     instance *w = calloc(1, sizeof *w);
@@ -183,7 +185,7 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
 void fmi3FreeInstance(fmi3Instance c) {
     instance *w = (instance *)c;
     if (!w) return;
-    if (w->phase != LOST) real.fmi3FreeInstance(w->inner);
+    if (!outlived(w) && w->phase != LOST) real.fmi3FreeInstance(w->inner);
     free(w);
 }
 
@@ -225,6 +227,7 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
 
 fmi3Status fmi3Terminate(fmi3Instance c) {
     instance *w = (instance *)c;
+    if (outlived(w)) return fmi3OK;
     fmi3Status s = in_phase(w, "fmi3Terminate", IN(STEPPING));
     if (s != fmi3OK) return s;
     return moved(w, real.fmi3Terminate(w->inner), TERMINATED);

@@ -49,11 +49,22 @@ enum { REFUSED = 1, INITIALIZED = 2 };
 
 static WMR_STATUS usable(instance *w, const char *call) {
     if (!w) return (WMR_STATUS)WMR_ERROR;
+    if (python_gone())  /* terminate and free answer before they get here (outlived()) */
+        return REFUSE(w, "%s: the Python interpreter this FMU's model runs on has been finalized (the host "
+                      "process is exiting): nothing can be computed any more", call);
     if (w->phase == LOST) {
         say(w, (WMR_STATUS)WMR_FATAL, "logStatusFatal", "%s: the instance was lost after a fatal error", call);
         return (WMR_STATUS)WMR_FATAL;
     }
     return (WMR_STATUS)WMR_OK;
+}
+
+/* fmi2Terminate/fmi3Terminate and the FreeInstance calls of a host that outlived the interpreter
+ * (python_gone()): done, with nothing of pythonfmu's touched (Python owns it and has released it). */
+static int outlived(instance *w) {
+    if (!python_gone()) return 0;
+    if (w && w->phase != LOST) w->phase = TERMINATED;
+    return 1;
 }
 
 #define IN(p) (1 << (p))

@@ -149,9 +149,29 @@ static void *open_real_library(char *path, size_t size) {
  * after the library is loaded (exit handlers run last registered first) releases the state once,
  * before either of the two: both then find an empty pointer. */
 static void (*release_real_state)(void);
+static int (*py_is_initialized)(void);  /* the interpreter's Py_IsInitialized, once load() has run */
+static volatile int python_released;    /* pythonfmu's interpreter state released at exit */
 
 static void release_python_state(void) {
+    python_released = 1;
     if (release_real_state) release_real_state();
+}
+
+/* Whether the interpreter the FMU's code runs on is gone: finalized by its host (a Python script
+ * that ends while a C++ library of the host still holds instances: OMSimulator's static destructors
+ * call fmi2Terminate after Python's finalization), or pythonfmu's state released at exit.  No call
+ * may reach pythonfmu then: it takes the GIL of an interpreter that no longer exists (a crash in
+ * PyThreadState_New).  Py_IsInitialized may be called at any time, before or after finalization. */
+static int python_gone(void) {
+    return python_released || (py_is_initialized && !py_is_initialized());
+}
+
+/* Why no instance can be made once load() has run: load_error, or the interpreter gone; NULL when one can. */
+static const char *cannot_instantiate(void) {
+    if (load_error[0]) return load_error;
+    if (python_gone())
+        return "the Python interpreter this FMU's model runs on has been finalized (the host process is exiting)";
+    return NULL;
 }
 
 /* pthread_once's function: the interpreter, the real library and its functions, or load_error. */
@@ -159,6 +179,7 @@ static void load(void) {
     char path[4096];
     void *handle = open_real_library(path, sizeof path);
     if (!handle) return;
+    py_is_initialized = (int (*)(void))dlsym(RTLD_DEFAULT, "Py_IsInitialized");
     release_real_state = (void (*)(void))dlsym(handle, "finalizePythonInterpreter");
     if (release_real_state) atexit(release_python_state);
 #define RESOLVE(type, name)                                                                  \
