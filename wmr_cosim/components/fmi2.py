@@ -8,7 +8,8 @@ the parameters at the end of initialization and steps it.  What FMI 2.0 and FMI 
 * registers the variables from the table with pythonfmu's Real and Integer, with
   descriptions and start values;
 * completes the model description pythonfmu writes: ``UnitDefinitions``, ``Outputs``
-  with their (empty) direct dependencies and ``InitialUnknowns``, so that
+  with their (empty) direct dependencies and ``InitialUnknowns`` with theirs
+  (:meth:`~.interface.Component.initial_unknowns`: no host sees an algebraic loop), so that
   ``fmpy.validate_fmu`` reports no problem.
 
 The class keeps pythonfmu's name ``Fmi2Slave`` on purpose: pythonfmu's library finds the
@@ -114,13 +115,12 @@ class Fmi2Slave(SlaveBehaviour, _PythonFmuSlave):
             for i in outputs:
                 # No output changes when an input is set: each is computed at doStep.
                 ET.SubElement(node, "Unknown", {"index": str(i), "dependencies": ""})
-        initial = sorted(
-            index[s.name] for s in self.VARIABLES if s.causality in ("output", "calculatedParameter")
-        )
+        initial = self.COMPONENT.initial_unknowns()
         if initial:
             node = ET.SubElement(structure, "InitialUnknowns")
-            for i in initial:
-                ET.SubElement(node, "Unknown", {"index": str(i)})
+            for name in sorted(initial, key=index.get):
+                known = " ".join(str(i) for i in sorted(index[k] for k in initial[name]))
+                ET.SubElement(node, "Unknown", {"index": str(index[name]), "dependencies": known})
         return root
 
 

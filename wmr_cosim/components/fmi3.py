@@ -10,7 +10,7 @@ Here:
 * the model description is completed: ``UnitDefinitions`` from :data:`~.interface.UNITS`,
   ``Output`` elements with empty ``dependencies`` (no output changes when an input is set:
   each is computed at ``fmi3DoStep``), ``InitialUnknown`` for the outputs and calculated
-  parameters, and the capability flags of the build (pythonfmu3 0.3 writes one of its own
+  parameters with their dependencies (:meth:`~.interface.Component.initial_unknowns`), and the capability flags of the build (pythonfmu3 0.3 writes one of its own
   for ``canHandleVariableCommunicationStepSize``; the builder passes the right one);
 * the independent variable ``time`` (FMI 3.0 requires exactly one), after the declared
   variables: value references 0..n-1 are those of the FMI 2.0 FMU, ``time`` is n;
@@ -127,6 +127,12 @@ class Fmi3Slave(ComponentBehaviour, _PythonFmu3Slave):
         structure = root.find("ModelStructure")
         for node in structure.findall("Output"):
             node.set("dependencies", "")
+        vr = {name: element.get("valueReference") for name, element in by_name.items()}
+        name_of = {r: name for name, r in vr.items()}
+        initial = self.COMPONENT.initial_unknowns()
+        for node in structure.findall("InitialUnknown"):
+            known = initial[name_of[node.get("valueReference")]]
+            node.set("dependencies", " ".join(sorted((vr[k] for k in known), key=int)))
         return root
 
 

@@ -99,6 +99,10 @@ _VARIABLES = (
 class PlannerBlock(Block):
     """:class:`~wmr_cosim.core.planner.OuterLoop`: samples x, y, theta, outputs x_r, y_r, v_r, theta_r, e_x, e_y."""
 
+    # The tracking error before the first sample is that of the start of the reference (a parameter) and the
+    # robot's position at the end of initialization.
+    initial_dependencies = {"e_x": ("x",), "e_y": ("y",)}
+
     @staticmethod
     def core(values):
         """:class:`PlannerParameters` from parameter values (validates them)."""
