@@ -40,10 +40,11 @@ def test_a_unit_only_an_earlier_component_uses_must_be_defined_too():
         write.ssd_bytes(dataclasses.replace(structure, units=units))
 
 
-def test_the_ssd_defines_the_unit_of_every_real_connector_and_parameter():
+def test_the_ssd_defines_the_unit_of_every_real_connector_and_no_other():
     root = etree.fromstring(write.ssd_bytes(paper_case_structure()))
     defined = {u.get("name") for u in root.iterfind("ssd:Units/ssc:Unit", NAMESPACES)}
-    declared = {v.unit for name, *_ in PAPER_CASE.elements.values() for v in COMPONENTS[name].variables}
+    declared = {v.unit for name, *_ in PAPER_CASE.elements.values() for v in COMPONENTS[name].variables
+                if v.causality in ("input", "output")}
     assert defined == declared - {None}
 
 

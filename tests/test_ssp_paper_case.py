@@ -111,15 +111,16 @@ def test_parameter_values_are_the_paper_case(ssp):
     assert [disturbance[f"w_{j}"] for j in range(1, 7)] == [1.0, -1.0, -1.0, 1.0, 1.0, -1.0]
 
 
-def test_parameters_carry_type_and_unit_of_the_fmu_variable(ssp):
+def test_parameters_carry_the_type_of_the_fmu_variable_and_no_unit_of_their_own(ssp):
+    """A binding without a unit is in the unit of its FMU variable: the writer repeats none."""
     structure = read_structure(ssp)
-    units = {v.name: (v.type, v.unit) for v in COMPONENTS["pifc"].variables}
+    types = {v.name: v.type for v in COMPONENTS["pifc"].variables}
     for entry in structure.component("pifc_v").parameter_sets[0][1]:
-        assert (entry.type, entry.unit) == units[entry.name]
+        assert (entry.type, entry.unit) == (types[entry.name], None)
         assert type(entry.value) is (int if entry.type == "Integer" else float)
     plant = structure.component("plant").parameters()
-    assert (plant["k_p1"].unit, plant["k_p2"].unit, plant["theta0"].unit) == ("m/s2", "rad/s", "rad")
-    assert structure.component("planner").parameters()["obs1_q"].unit == "m2/s"
+    assert {plant[n].unit for n in ("k_p1", "k_p2", "theta0")} == {None}
+    assert structure.component("planner").parameters()["obs1_q"].unit is None
 
 
 def test_default_experiment_and_master_settings(ssp):

@@ -284,7 +284,8 @@ def test_a_missing_source_is_named(paper_ssp, tmp_path, capsys):
     pytest.param(lambda t: t.replace('name="beta"', 'name="u"'),
                  "resources/pifc_v.ssv line 4: component 'pifc_v': parameter 'u' sets an output, which a binding "
                  "cannot set", id="output"),
-    pytest.param(lambda t: t.replace('<ssv:Real value="1.0" unit="s"/>', '<ssv:Real value="1.0" unit="m"/>', 1),
+    pytest.param(lambda t: t.replace('"T_sigma">\n      <ssv:Real value="1.0"/>',
+                                     '"T_sigma">\n      <ssv:Real value="1.0" unit="m"/>', 1),
                  "resources/pifc_v.ssv line 7: component 'pifc_v': parameter 'T_sigma' has unit m but the FMU "
                  "variable has unit s", id="unit"),
 ])

@@ -15,6 +15,8 @@ __all__ = [
     "SystemStructure",
     "MASTER_ANNOTATION",
     "OSP_ANNOTATION",
+    "OMS_ANNOTATION",
+    "OMS_NAMESPACE",
     "SSP2_TYPES",
     "type_kind",
 ]
@@ -34,6 +36,10 @@ MASTER_NAMESPACE = "urn:wmr-cosim:ssp:master:1"
 # The Open Simulation Platform's annotation, read by libcosim for its fixed step.
 OSP_ANNOTATION = "com.opensimulationplatform"
 OSP_NAMESPACE = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+# OpenModelica's (OMSimulator's command line builds a system only from it: a co-simulation one
+# from oms:SimulationInformation/oms:FixedStepMaster on the ssd:System).
+OMS_ANNOTATION = "org.openmodelica"
+OMS_NAMESPACE = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
 
 
 @dataclass

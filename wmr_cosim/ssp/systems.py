@@ -3,8 +3,8 @@
 A system names its elements (each a component of :mod:`wmr_cosim.components.registry`,
 with a description and the parameter values it gives other than the component's start
 values) and its connections.  Connectors are every input and output of each FMU, as its
-component's declaration gives them; every parameter is bound, each with the unit of its
-FMU variable, one ``.ssv`` per element at ``resources/<element>.ssv``.  Every ``.ssv``
+component's declaration gives them; every parameter is bound, in the unit of its FMU
+variable (so the binding names none), one ``.ssv`` per element at ``resources/<element>.ssv``.  Every ``.ssv``
 holds a parameter set of the same name, :data:`PARAMETER_SET`: engines that treat set
 names as alternative configurations (ecos applies only the set named at ``init``,
 libcosim also has named sets) then find every binding under that one name.
@@ -70,7 +70,12 @@ def replicated(system, prefixes, ssp_name, name):
 
 
 def _parameter_values(fmu_type, changes):
-    """Typed :class:`ParameterValue` entries of every parameter, type and unit from the declaration."""
+    """Typed :class:`ParameterValue` entries of every parameter, the type from the declaration.
+
+    A Real carries no unit: it is in the FMU variable's (an SSP binding without a unit is in the
+    unit of the variable), and a unit only repeating it gains nothing (OMSimulator 3.0's Python API
+    refuses any unit on an SSP 2.0 ``ssv:Float64``: "Unit can only be set for Real values").
+    """
     component = COMPONENTS[fmu_type]
     variables = {v.name: v for v in component.variables}
     for name in changes:
@@ -82,7 +87,7 @@ def _parameter_values(fmu_type, changes):
         if variable.type == "Integer":
             entries.append(ParameterValue(name, "Integer", int(value)))
         else:
-            entries.append(ParameterValue(name, "Real", float(value), variable.unit))
+            entries.append(ParameterValue(name, "Real", float(value)))
     return entries
 
 

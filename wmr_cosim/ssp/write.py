@@ -4,10 +4,12 @@
 checked against the official SSP 1.0 schemas before they leave this module, and that
 stay within what libcosim reads as well: typed connectors, parameter bindings by
 ``source`` or inline ``ssv:ParameterSet``, and the step size both in the orchestrator's
-own annotation (``org.wmr-cosim.master``) and in the Open Simulation Platform's
-(``com.opensimulationplatform``, ``osp:FixedStepAlgorithm baseStepSize``).  Every
-namespace is declared once, on the root element, with the customary prefixes
-(ssd, ssc, ssv, osp): libcosim matches elements by their prefixed names.
+own annotation (``org.wmr-cosim.master``), in the Open Simulation Platform's
+(``com.opensimulationplatform``, ``osp:FixedStepAlgorithm baseStepSize``) and, on the system,
+in OpenModelica's (``org.openmodelica``, ``oms:FixedStepMaster stepSize``: OMSimulator's
+command line reads no system without it).  Every namespace is declared once, on the root
+element, with the customary prefixes (ssd, ssc, ssv, osp, oms): libcosim matches elements
+by their prefixed names.
 """
 
 import math
@@ -36,12 +38,13 @@ from .common import (
     relative_path,
     tag,
 )
-from .model import MASTER_ANNOTATION, MASTER_NAMESPACE, OSP_ANNOTATION, OSP_NAMESPACE
+from .model import MASTER_ANNOTATION, MASTER_NAMESPACE, OMS_ANNOTATION, OMS_NAMESPACE, OSP_ANNOTATION, OSP_NAMESPACE
 
 __all__ = ["SSD_NAME", "ssd_bytes", "ssv_bytes", "write_ssp"]
 
 _MASTER_PREFIX = "wmr"
 _OSP_PREFIX = "osp"
+_OMS_PREFIX = "oms"
 
 
 def _sub(parent, qualified, **attributes):
@@ -195,6 +198,19 @@ def _default_experiment(root, structure):
     etree.SubElement(ours, MASTER_TAG, {k: v for k, v in attributes.items() if v is not None})
 
 
+def _openmodelica_master(system, step_size):
+    """OpenModelica's annotation of a fixed-step co-simulation master on ``system``, as OMSimulator writes it.
+
+    OMSimulator's command line makes a system of an SSD only from it ("[NewSystem] internal
+    error" without); its Python API and the other engines ignore it.
+    """
+    annotation = _sub(_sub(system, "ssd:Annotations"), "ssc:Annotation", type=OMS_ANNOTATION)
+    information = etree.SubElement(etree.SubElement(annotation, f"{{{OMS_NAMESPACE}}}Annotations"),
+                                   f"{{{OMS_NAMESPACE}}}SimulationInformation")
+    etree.SubElement(information, f"{{{OMS_NAMESPACE}}}FixedStepMaster", description="oms-ma",
+                     stepSize=_double(step_size))
+
+
 def _component_element(parent, component):
     if component.type != FMU_TYPE:
         raise ValueError(f"component {component.name!r}: type {component.type!r} is not {FMU_TYPE}")
@@ -253,6 +269,7 @@ def ssd_bytes(structure):
         nsmap[_MASTER_PREFIX] = MASTER_NAMESPACE
     if master.step_size is not None:
         nsmap[_OSP_PREFIX] = OSP_NAMESPACE
+        nsmap[_OMS_PREFIX] = OMS_NAMESPACE
     root = etree.Element(tag("ssd", "SystemStructureDescription"),
                          {"name": structure.name, "version": SSP_VERSION, "generationTool": f"wmr-cosim {__version__}"},
                          nsmap=nsmap)
@@ -266,6 +283,8 @@ def ssd_bytes(structure):
         for c in structure.connections:
             _sub(connections, "ssd:Connection", startElement=c.start_element, startConnector=c.start_connector,
                  endElement=c.end_element, endConnector=c.end_connector)
+    if master.step_size is not None:
+        _openmodelica_master(system, master.step_size)
     if structure.units:
         _units_element(root, "ssd", structure.units, set(structure.units))
     _default_experiment(root, structure)
