@@ -17,6 +17,7 @@ import math
 from bisect import bisect_right
 from dataclasses import dataclass
 
+from .disturbance import TIME_TOLERANCE
 from .errors import ParameterError, require_finite, require_positive
 
 __all__ = ["MAX_PEOPLE", "MAX_WAYPOINTS", "PersonPath", "Pedestrians"]
@@ -100,6 +101,12 @@ class PersonPath:
             arrivals.append(t)
         object.__setattr__(self, "_departures", tuple(departures))
         object.__setattr__(self, "_arrivals", tuple(arrivals))
+        # A departure or arrival counts as reached within TIME_TOLERANCE of its time, as a disturbance's
+        # switching time does (20): a host that accumulates its time (0.1 + 0.1 + ...) sees it at the
+        # same communication point as one that multiplies.
+        early = [t - TIME_TOLERANCE * max(1.0, abs(t)) for t in (*departures, *arrivals)]
+        object.__setattr__(self, "_reached_departures", tuple(early[:len(departures)]))
+        object.__setattr__(self, "_reached_arrivals", tuple(early[len(departures):]))
 
     @property
     def end_time(self):
@@ -109,11 +116,11 @@ class PersonPath:
     def state(self, t):
         """``(x, y, vx, vy)`` at time t."""
         points = self.waypoints
-        m = bisect_right(self._departures, t) - 1  # last segment begun by t
+        m = bisect_right(self._reached_departures, t) - 1  # last segment begun by t
         if m < 0:
             return points[0][0], points[0][1], 0.0, 0.0
         (ax, ay), (bx, by) = points[m], points[m + 1]
-        if t >= self._arrivals[m]:
+        if t >= self._reached_arrivals[m]:
             return bx, by, 0.0, 0.0  # arrived: standing (pausing, or at the end)
         length = math.hypot(bx - ax, by - ay)
         ux = (bx - ax) / length
