@@ -135,6 +135,9 @@ class SlaveBehaviour:
     def parameters_changed(self):
         """Called after parameters are set before initialization (e.g. to show initial outputs)."""
 
+    # Inputs whose values before the end of initialization show in outputs (a component's initial dependencies)
+    _INITIAL_INPUTS = frozenset()
+
     # -- helpers for components -------------------------------------------------------
 
     def parameter_values(self):
@@ -265,7 +268,15 @@ class SlaveBehaviour:
                 raise ValueError(f"parameter {spec.name} is fixed: it cannot change after initialization")
         names = tuple(s.name for s, _ in specs)
         if all(s.causality == "input" for s, _ in specs):
-            return functools.partial(assigner(names), self.__dict__)
+            assign = functools.partial(assigner(names), self.__dict__)
+            if self.initialized or not self._INITIAL_INPUTS.intersection(names):
+                return assign
+
+            def set_initial_inputs(values):  # before the end of initialization: the outputs they show follow
+                assign(values)
+                self.parameters_changed()
+
+            return set_initial_inputs
 
         def set_parameters(values):
             self.__dict__.update(zip(names, values))
@@ -397,10 +408,19 @@ class ComponentBehaviour(SlaveBehaviour):
         cls.description = component.description
         cls._OUTPUTS = component.outputs
         cls._SETTABLE = tuple(v.name for v in component.variables if v.causality in ("parameter", "input"))
+        cls._INITIAL_INPUTS = frozenset(i for inputs in component.block.initial_dependencies.values() for i in inputs)
         super().__init_subclass__(**kwargs)
 
     def parameters_changed(self):
-        self.__dict__.update(self.COMPONENT.block.preview(self.parameter_values()))
+        """Before the end of initialization the outputs are those of the block the values set so far make
+        (FMI's InitialUnknowns, which a host may read in initialization mode), where they make one; else the
+        block's preview of them."""
+        values = {name: getattr(self, name) for name in self._SETTABLE}
+        try:
+            outputs = zip(self._OUTPUTS, self.COMPONENT.block(values, self.start_time).outputs())
+        except Exception:  # values not (yet) valid: fmi2ExitInitializationMode says why
+            outputs = self.COMPONENT.block.preview(self.parameter_values()).items()
+        self.__dict__.update(outputs)
 
     def calculated_parameters(self):
         return self.COMPONENT.block.calculated(self.parameter_values())
