@@ -144,6 +144,24 @@ def test_planner_in_the_c_host_equals_the_same_fmu_stepped_by_fmpy(c_host, unpac
     assert travelled == pytest.approx(paper_case.SPEED * (steps - 1) * h, rel=0.02)
 
 
+@pytest.mark.parametrize("name, outputs, ramps", [
+    ("pifc", ("u", "r_f", "e"), {"r": (0.02, 0.0), "y": (0.0, 0.0001)}),
+    ("planner", ("x_r", "y_r", "v_r", "theta_r"), {"x": (paper_case.START[0], -0.002), "y": (paper_case.START[1], 0.002)}),
+    ("is_positioning", ("x_m", "y_m", "theta_m"), {"x": (1.0, 0.01), "y": (2.0, -0.01), "v": (0.1, 0.0)}),
+])
+def test_a_host_that_adds_h_2000_times_gets_the_samples_of_one_that_multiplies(c_host, unpack, name, outputs, ramps):
+    """0.1 added 2000 times is 199.99999999999292: every step is taken as h, and the host's last step, the
+    7e-12 s left to 200 s, takes no sample and changes nothing."""
+    fmu = unpack(name)
+    added = table(run_host(c_host, fmu, 0.1, 0, outputs, ramps=ramps, extra=["-a", "200"]))
+    multiplied = table(run_host(c_host, fmu, 0.1, 2000, outputs, ramps=ramps))
+    assert len(added) == 2001 and 0.0 < 200.0 - added[-2, 0] < 1e-11 and added[-1, 0] == 200.0
+    np.testing.assert_array_equal(added[-1, 1:], added[-2, 1:])  # the remainder: nothing changed
+    # the inputs are ramps of the host's time, which differs by ulps
+    np.testing.assert_allclose(added[:-1, 1:], multiplied[:, 1:], rtol=1e-11, atol=1e-12)
+    assert np.ptp(multiplied[:, 1]) > 0  # a real run: the first output moves
+
+
 def test_disturbance_in_the_c_host_is_eq_20(c_host, unpack):
     d = unpack("disturbance")
     rows = table(run_host(c_host, d, 1.0, 1000, ("d1", "d2")))

@@ -137,3 +137,44 @@ def test_refusal_names_the_step_h_and_the_nearest_allowed_steps(step, nearest):
                                      (1200.0, 12000)])
 def test_whole_multiples_within_the_tolerance_give_their_number_of_samples(step, n):
     assert samples_in_step(step, 0.1) == n
+
+
+# Steps of hosts that accumulate their time (OMSimulator, fmuCheck: t += h, then what is left to the stop time).
+ACCUMULATED = 0.0
+for _ in range(2000):
+    ACCUMULATED += 0.1  # 199.99999999999292
+
+
+@pytest.mark.parametrize("step, t, n", [
+    (200.0 - ACCUMULATED, ACCUMULATED, 0),  # OMSimulator's last step at 200 s: 7.08e-12 s, no sample
+    (0.0999999998, 999.9000000002, 1),  # its last step at 1000 s: 2e-10 s short, within 1e-9 of the time
+    (0.1 - 5e-7, 999.9, 1),  # 1e-9 of 1000 s is 1e-6 s
+    (0.2 + 5e-7, 999.8, 2),
+    (0.09999999999999998, 3.0, 1),  # fmusim's differences of output times
+])
+def test_a_step_within_1e_9_of_the_time_is_n_h(step, t, n):
+    assert samples_in_step(step, 0.1, t) == n
+
+
+@pytest.mark.parametrize("step, t", [
+    (0.1 - 2e-6, 999.9),  # beyond 1e-9 of 1000 s
+    (1e-12, 0.0),  # at the start no step is a remainder: too small for a sample
+    (0.05, 1000.0),
+])
+def test_a_step_beyond_the_tolerance_of_the_time_is_refused(step, t):
+    with pytest.raises(StepRefused, match=re.escape(f"communication step {step!r} s (")):
+        samples_in_step(step, 0.1, t)
+
+
+def test_a_remainder_step_changes_neither_the_outputs_nor_the_state():
+    s = initialized_pifc()
+    t = 0.0
+    for _ in range(10):  # 0.1 added 10 times: 0.9999999999999999
+        s.r, s.y = 0.02, 0.01 * t
+        assert s.do_step(t, 0.1) is True
+        t += 0.1
+    before = ([getattr(s, n) for n in PIFC_OUT], s.block.get_state())
+    s.r, s.y = 0.5, -0.3  # inputs that would move a sample
+    assert s.do_step(t, 1.0 - t) is True and 0 < 1.0 - t < 1e-15
+    assert ([getattr(s, n) for n in PIFC_OUT], s.block.get_state()) == before
+    assert s.do_step(1.0, 0.1) is True and s.u != before[0][0]  # the next step samples again

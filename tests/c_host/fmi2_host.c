@@ -2,11 +2,13 @@
  * A plain FMI 2.0 co-simulation host in C, with no Python anywhere in the process: it loads an
  * unpacked FMU's binaries/linux64/<model>.so with dlopen, sets values, steps, and prints a CSV.
  *
- *   fmi2_host DIR MODEL GUID STEP STEPS [-r VR=VALUE]... [-i VR=INTEGER]... [-t VR=A,B]... -o VR,VR,...
+ *   fmi2_host DIR MODEL GUID STEP STEPS [-r VR=VALUE]... [-i VR=INTEGER]... [-t VR=A,B]... [-a STOP] -o VR,VR,...
  *
  * -r and -i set a Real or Integer before initialization; -t sets the Real input VR to A + B t
- * before each step; -o lists the Reals printed after each step. Exit status: 0 done, 1 bad
- * arguments, 2 an FMI call failed (its name and status on stderr, after the FMU's messages).
+ * before each step; -o lists the Reals printed after each step. -a STOP accumulates the time as
+ * many hosts do (t += STEP while t < STOP, the last step what is left to STOP) instead of taking
+ * STEPS steps at t = k STEP. Exit status: 0 done, 1 bad arguments, 2 an FMI call failed (its name
+ * and status on stderr, after the FMU's messages).
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -47,11 +49,13 @@ int main(int argc, char **argv) {
     fmi2Real rval[MAX], ta[MAX], tb[MAX], out[MAX];
     fmi2Integer ival[MAX];
     size_t nr = 0, ni = 0, nt = 0, no = 0;
+    double stop = -1.0;  /* -a: accumulate the time up to stop */
     for (int k = 6; k + 1 < argc; k += 2) {
         char *arg = argv[k + 1];
         if (!strcmp(argv[k], "-r") && nr < MAX) sscanf(arg, "%u=%lf", &rvr[nr], &rval[nr]), nr++;
         else if (!strcmp(argv[k], "-i") && ni < MAX) sscanf(arg, "%u=%d", &ivr[ni], &ival[ni]), ni++;
         else if (!strcmp(argv[k], "-t") && nt < MAX) sscanf(arg, "%u=%lf,%lf", &tvr[nt], &ta[nt], &tb[nt]), nt++;
+        else if (!strcmp(argv[k], "-a")) stop = atof(arg);
         else if (!strcmp(argv[k], "-o"))
             for (char *t = strtok(arg, ","); t && no < MAX; t = strtok(NULL, ",")) ovr[no++] = (unsigned)atoi(t);
         else { fprintf(stderr, "bad argument %s\n", argv[k]); return 1; }
@@ -74,15 +78,19 @@ int main(int argc, char **argv) {
     if (nr) CHECK(setReal(c, rvr, nr, rval));
     if (ni) CHECK(((fmi2SetIntegerTYPE *)fn("fmi2SetInteger"))(c, ivr, ni, ival));
     CHECK(((fmi2ExitInitializationModeTYPE *)fn("fmi2ExitInitializationMode"))(c));
-    for (long k = 0; k < steps; k++) {
-        double t = k * h;
+    double t = 0.0;
+    for (long k = 0; stop >= 0.0 ? t < stop : k < steps; k++) {
+        double step = h;
+        if (stop >= 0.0 && stop - t < h) step = stop - t;  /* what is left to stop */
+        else if (stop < 0.0) t = k * h;
         for (size_t j = 0; j < nt; j++) {
             fmi2Real v = ta[j] + tb[j] * t;
             CHECK(setReal(c, &tvr[j], 1, &v));
         }
-        CHECK(doStep(c, t, h, fmi2True));
+        CHECK(doStep(c, t, step, fmi2True));
         CHECK(getReal(c, ovr, no, out));
-        printf("%.17g", t + h);
+        t += step;
+        printf("%.17g", t);
         for (size_t j = 0; j < no; j++) printf(",%.17g", out[j]);
         putchar('\n');
     }
