@@ -13,8 +13,9 @@ runs:
    of pythonfmu, and Jacobi; a minimal loop over fmpy's ``FMU2Slave``; fmpy's own
    ``fmpy.ssp.simulation.simulate_ssp`` (set-up included: it has no other entry; it gives
    every input 0 before the first exchange, so its run differs from the paper case and its
-   planner's divergence bound is raised for it to finish); libcosim (``simulate_until``) and
-   ecos (``step``) on the same archive.
+   planner's divergence bound is raised for it to finish); libcosim (``simulate_until``),
+   ecos (``step``) and OMSimulator's Python API (``simulate``, in a process of its own, where
+   ``WMR_COSIM_HOSTS`` names ``../shared/hosts``) on the same archive.
 2. **Whole processes** (:mod:`bench_process`, P rounds): what a user waits for, with the peers'.
 3. **Scaling**: ours at 120, 1200 and 12 000 s of the paper case and of the two robots; the
    cost per macro step and per element-step should stay flat (linear growth in stop time and
@@ -98,6 +99,35 @@ def time_ecos(ssp, steps):
     return elapsed / steps * 1e6
 
 
+# OMSimulator's Python API in a process of its own (its library beside fmpy's in one process is not what a
+# user has): prints the µs per macro step of simulate().
+OMSIMULATOR = """
+import sys, time
+from OMSimulator import SSP
+instance = SSP(sys.argv[1]).instantiate()
+instance.setResultFile(sys.argv[3])
+instance.setStopTime(int(sys.argv[2]) * 0.1)
+instance.setFixedStepSize(0.1)
+instance.initialize()
+t0 = time.perf_counter()
+instance.simulate()
+print((time.perf_counter() - t0) / int(sys.argv[2]) * 1e6)
+instance.terminate()
+instance.delete()
+"""
+
+
+def time_omsimulator(ssp, steps):
+    import subprocess
+
+    python_path = processes.omsimulator("python")
+    env = {**os.environ, "PYTHONPATH": str(python_path)}
+    with tempfile.TemporaryDirectory() as folder:
+        done = subprocess.run([sys.executable, "-c", OMSIMULATOR, str(ssp), str(steps), str(Path(folder) / "oms.csv")],
+                              env=env, cwd=folder, capture_output=True, text=True, check=True)
+    return float(done.stdout.split()[-1])
+
+
 def _stats(samples):
     return {"median": statistics.median(samples), "min": min(samples)}
 
@@ -114,6 +144,8 @@ def measure_loops(ssp, bare, repeat):
         "libcosim (libcosimpy)": lambda: time_libcosim(ssp, STEPS),
         "ecos (ecospy)": lambda: time_ecos(ssp, STEPS),
     }
+    if processes.omsimulator("python"):
+        variants["OMSimulator (its Python API)"] = lambda: time_omsimulator(ssp, STEPS)
     samples = {name: [] for name in variants}
     for _ in range(repeat):  # round-robin: a change of the machine's load touches every variant alike
         for name, run in variants.items():

@@ -12,6 +12,8 @@ times R rounds, each command once per round in turn (median and minimum reported
 * ``run``: the same with its four figures;
 * ``libcosim``: libcosimpy running the archive (a Python process driving libcosim's C++), 1200 s;
 * ``ecos``: ecos's command-line executable (C++, no Python but the FMUs' loaders bring), 1200 s;
+* ``OMSimulator``: OMSimulator's command line (C++, likewise), 1200 s, where ``WMR_COSIM_HOSTS``
+  names a folder with ``bin/OMSimulator`` (``../shared/hosts``);
 * ``design``, ``sensitivity --param k_p --input reference``, ``tune`` (the paper's loop): the
   design tools.
 
@@ -79,7 +81,18 @@ def _commands(ssp, out, folder):
     ecos, env = _ecos_command(ssp, folder)
     if ecos:
         commands["ecos"] = (ecos, env)
+    oms = omsimulator("bin/OMSimulator")
+    if oms:
+        commands["OMSimulator"] = ([str(oms), "--stopTime=1200", f"--resultFile={Path(folder) / 'oms.csv'}", str(ssp)],
+                                   None)
     return commands
+
+
+def omsimulator(member):
+    """``member`` of the folder ``WMR_COSIM_HOSTS`` names (OMSimulator's bin/OMSimulator or python/), or None."""
+    hosts = os.environ.get("WMR_COSIM_HOSTS")
+    path = Path(hosts) / member if hosts else None
+    return path if path is not None and path.exists() else None
 
 
 def _time(command, env, cwd):
@@ -119,7 +132,7 @@ def print_table(figures, rounds, indent="  "):
     floor = figures["import numpy, fmpy"]["median_s"]
     fixed = figures["run --no-plots, 0.1 s"]["median_s"]
     print(f"{indent}  fixed cost of a run beyond the imports of numpy and fmpy: {fixed - floor:.3f} s")
-    for peer in ("libcosim", "ecos"):
+    for peer in ("libcosim", "ecos", "OMSimulator"):
         if peer in figures:
             ratio = figures["run --no-plots"]["median_s"] / figures[peer]["median_s"]
             print(f"{indent}  run --no-plots / {peer}: {ratio:.3f}")

@@ -94,6 +94,17 @@ def test_the_api_runs_the_ssp_2_paper_case_as_the_ssp_1_one(systems, tmp_path):
     assert times == 1001 and difference == 0.0, (column, time)  # the same code, in FMI 2.0 and FMI 3.0
 
 
+def test_the_api_cannot_initialize_the_ssp_2_intelligent_space_as_docs_fmi3_says(systems, tmp_path):
+    """OMSimulator 3.0 reads no FMI 3.0 InitialUnknown (it looks for FMI 2.0's InitialUnknowns element), so it
+    takes every output for dependent on every input, one algebraic loop, which it solves with KINSOL and the
+    FMUs' directional derivatives; the positioning's initial estimate follows its input x, so KINSOL needs them."""
+    done = run_python(API_SCRIPT, [systems["intelligent_space", 3], "1.0", tmp_path / "oms.csv"], omsimulator_python(),
+                      tmp_path)
+    assert done.returncode != 0
+    assert ('[getDirectionalDerivative] FMU "model.root.plant" doesn\'t support directional derivatives'
+            in done.stdout + done.stderr)
+
+
 def test_the_command_line_runs_the_paper_case_as_the_api_and_our_jacobi_master(systems, tmp_path):
     ssp, stop = systems["paper_case", 2], 200.0
     cli = cli_run(ssp, tmp_path / "cli.csv", f"--stopTime={stop}", "--stepSize=0.1")

@@ -30,6 +30,16 @@ def readme_path(name):
 def host_section(component):
     """What a host needs to run the FMU, as Markdown."""
     model = component.model_name
+    if component.sampled:
+        steps = """- It samples at `h`: a communication step must be a whole multiple of `h`, within 1e-9 of the
+  larger of the step and the time it ends at, so that a host which accumulates its time
+  (`t += h`: OMSimulator, the FMU Compliance Checker) is understood; a last step of a few ulps of
+  the time (such a host's remainder to its stop time) takes no sample and changes nothing.
+"""
+    else:
+        steps = """- It takes any communication step; its time events, where it has any, count as reached within 1e-9 of their time,
+  so a host that accumulates its time (`t += h`) meets them at the communication point it means.
+"""
     return f"""## In a host
 
 - The model is Python code: the FMU runs it on the user's machine, with the user's rights, in a
@@ -44,6 +54,11 @@ def host_section(component):
   a message saying so. `PYTHONHOME` is honoured; without it the interpreter's home is found next
   to its library. pythonfmu's library, which the loader forwards to, is
   `binaries/linux64/{model}_pythonfmu.so`. `wmr-cosim validate` checks that both are there.
+{steps}- Its InitialUnknowns state their dependencies (every parameter, and the inputs of
+  `initial_dependencies` in `component.py`); in initialization mode the outputs follow them.
+- A host whose process outlives the interpreter (a Python script ending while a C++ library of
+  the host still holds instances) may still call `fmi2Terminate` and `fmi2FreeInstance`: they
+  return without calling into Python; any other call is `fmi2Error` with a log line.
 - Refused calls (unknown value reference, wrong type, setting an output, a calculated parameter
   or a parameter after initialization, calls out of order, a bad step, parameters refused at
   `fmi2ExitInitializationMode`) return `fmi2Error` with a log line; the instance stays usable.
