@@ -26,6 +26,7 @@ from wmr_cosim.core import paper_case
 
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
 EXIT_CHECK_SOURCE = Path(__file__).parent / "c_host" / "exit_check.c"
+LATE_CALLS_SOURCE = Path(__file__).parent / "c_host" / "late_calls.c"
 STATE_SYMBOL = "_ZN12_GLOBAL__N_17pyStateE"  # pythonfmu's (anonymous namespace)::pyState
 # Only what a shell needs: no LD_PRELOAD, no LD_LIBRARY_PATH, no PYTHON* variables.
 CLEAN_ENV = {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8"}
@@ -223,3 +224,15 @@ def test_at_exit_pythonfmus_state_is_released_once_before_its_library_releases_i
                           capture_output=True, text=True, env=CLEAN_ENV, timeout=60)
     assert (done.returncode, done.stdout) == (0, "released\n"), done.stderr
 
+
+
+@pytest.mark.parametrize("name", ["plant", "pifc"])
+def test_a_host_calling_after_the_interpreter_state_is_released_gets_answers_not_a_crash(unpack, tmp_path, name):
+    """fmi2DoStep is an error with a log line; fmi2Terminate and fmi2FreeInstance return without calling into
+    Python (pythonfmu would take the GIL of a released interpreter: a segfault)."""
+    host = compile_host(LATE_CALLS_SOURCE, tmp_path / "late_calls")
+    fmu = unpack(name)
+    done = subprocess.run([str(host), str(fmu.dir), f"wmr_{name}", fmu.md.guid], capture_output=True, text=True,
+                          env=CLEAN_ENV, timeout=60)
+    assert (done.returncode, done.stdout) == (0, "doStep 3 terminate 0 freed\n"), done.stderr
+    assert "fmi2DoStep: the Python interpreter this FMU's model runs on has been finalized" in done.stderr
