@@ -11,22 +11,11 @@
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 
 #include "fmi2Functions.h"
-
-static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
-                   fmi2String category, fmi2String message, ...) {
-    (void)env, (void)category;
-    va_list ap;
-    va_start(ap, message);
-    fprintf(stderr, "[%s %d] ", name, (int)status);
-    vfprintf(stderr, message, ap);
-    fputc('\n', stderr);
-    va_end(ap);
-}
+#include "host_logger.h"
 
 static void *fmu;
 static fmi2Component instance;
