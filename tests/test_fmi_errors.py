@@ -131,3 +131,14 @@ def test_the_slaves_assigner_sets_what_dict_update_of_zip_sets(names):
     if names:
         with pytest.raises(ValueError):
             assigner(names)(d, values + [0.0])  # one value too many is a bug of the caller, never dropped
+
+
+@pytest.mark.parametrize("name", ["plant", "pifc"])
+def test_a_get_or_set_of_no_variables_does_nothing_and_is_ok(fmu_dir, host, name):
+    """FMI 2.0 allows nvr = 0; the plant has no Integer at all (a get of none was fatal)."""
+    s = host.instantiate(fmu_path(fmu_dir, name), "empty")
+    assert s.getInteger([]) == [] and s.getReal([]) == []
+    s.setReal([], [])
+    s.setInteger([], [])
+    s.doStep(0.0, 0.1)
+    assert s.getInteger([]) == []

@@ -241,6 +241,8 @@ class SlaveBehaviour:
             raise
 
     def _build_accessor(self, kind, type_name, vrs):
+        if not vrs:  # a get or set of no variables (nvr = 0): FMI allows it, and it does nothing
+            return (lambda slave: ()) if kind == "get" else (lambda values: None)
         specs = []
         for vr in vrs:
             var = self.vars.get(vr)
