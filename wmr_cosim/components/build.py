@@ -39,6 +39,7 @@ import contextlib
 import hashlib
 import html
 import json
+import os
 import shutil
 import sys
 import tempfile
@@ -51,6 +52,7 @@ from pathlib import Path
 from ..fileio import atomic_write
 from . import loader
 from .interface import unit_label
+from .loader import bundle
 from .record import FINGERPRINT_MEMBER, build_record
 from .registry import COMPONENTS
 
@@ -135,6 +137,16 @@ class BuildResult:
     path: Path
     built: bool  # False: the FMU on disk was already up to date
     warning: str | None = None  # set when the FMU lacks the interpreter loader, and why
+    self_contained: bool = False  # it carries its interpreter (loader/bundle.py)
+    note: str | None = None  # why an FMU asked to carry its interpreter uses the machine's instead
+
+    def kind(self):
+        """What the FMU needs of a host's machine, in a few words."""
+        if self.self_contained:
+            return "self-contained: carries its Python"
+        if self.warning:
+            return "runs only in hosts that run Python"
+        return "uses the machine's Python"
 
 
 def fmu_path(out_dir, name):
@@ -160,7 +172,24 @@ def _shipped_files(component, fmi=2):
 _UNNAMED = "0" * 64
 
 
-def _entry_module(component, package):
+def _bundle_path_lines(fmi):
+    """What an entry module of a self-contained FMU runs first: the bundle's modules at the end of ``sys.path``.
+
+    The first FMU in a process without Python starts its interpreter on its own bundle; every later one
+    runs on that interpreter (never a second one) and adds its bundle's modules after the others, where
+    the interpreter is of its version (the bytecode and extension modules are of one version only).
+    In a host that runs Python they come after the host's own, which win."""
+    folder = f"binaries/{loader.PLATFORM_FOLDERS[fmi]}/{bundle.FOLDER}"
+    version = tuple(sys.version_info[:2])
+    return ("import os as _os, sys as _sys\n"
+            f"if _sys.version_info[:2] == {version!r}:  # the bundle's version\n"
+            f"    for _entry in {bundle.module_path()!r}:\n"
+            f"        _entry = _os.path.join(_os.path.dirname(_os.path.abspath(__file__)), '..', {folder!r}, _entry)\n"
+            "        if _os.path.normpath(_entry) not in _sys.path:\n"
+            "            _sys.path.append(_os.path.normpath(_entry))\n")
+
+
+def _entry_module(component, package, bundled=False):
     """The text of pythonfmu's slave module: it imports the slave class and binds nothing else.
 
     pythonfmu 0.7 (``findClass`` in PySlaveInstance.cpp) imports this module once per process
@@ -181,12 +210,13 @@ def _entry_module(component, package):
     return (f'"""pythonfmu\'s entry to the {component.model_name} FMU: the slave class {name} of {slave}.\n\n'
             "pythonfmu runs this text again at every fmi2Instantiate: it must leave no class in its\n"
             'locals (wmr_cosim.components.build._entry_module says why).\n"""\n\n'
+            + (_bundle_path_lines(2) + "\n" if bundled else "") +
             f"global {name}\nfrom {slave} import {name}\n\n"
             f'globals()[""] = {name}  # where pythonfmu looks when the locals hold no class\n'
             f"{name}.hold_namespace(globals())\n")
 
 
-def _entry_module_fmi3(component, package):
+def _entry_module_fmi3(component, package, bundled=False):
     """The text of pythonfmu3's entry module: the component's slave class.
 
     pythonfmu3 imports it once per process and finds the class by its text, a ``class`` line
@@ -194,6 +224,7 @@ def _entry_module_fmi3(component, package):
     name = component.slave_class_name
     folder = _folder(component).name
     return (f'"""Slave of the {component.model_name} FMU: the declaration in component.py behind FMI 3.0."""\n\n'
+            + (_bundle_path_lines(3) + "\n" if bundled else "") +
             f"from {package}.components.fmi3 import Fmi3Slave\n"
             f"from {package}.components.{folder}.component import COMPONENT\n\n\n"
             f"class {name}(Fmi3Slave):\n"
@@ -210,7 +241,7 @@ def _slave_module(component):
             "    COMPONENT = COMPONENT\n")
 
 
-def _stage(component, stage_dir, fingerprint=_UNNAMED, fmi=2):
+def _stage(component, stage_dir, fingerprint=_UNNAMED, fmi=2, bundled=False):
     """Write pythonfmu's slave module and the runtime package into ``stage_dir``; return the slave path.
 
     FMI 2.0: the slave class's module goes inside the package, as ``components/<folder>/<model>.py``;
@@ -225,15 +256,15 @@ def _stage(component, stage_dir, fingerprint=_UNNAMED, fmi=2):
         shutil.copyfile(source, destination)
     entry = stage_dir / f"{_entry_module_name(component, fingerprint)}.py"
     if fmi == 3:
-        entry.write_text(_entry_module_fmi3(component, package_name))
+        entry.write_text(_entry_module_fmi3(component, package_name, bundled))
         return entry
     (package / "components" / _folder(component).name / f"{component.model_name}.py").write_text(
         _slave_module(component))
-    entry.write_text(_entry_module(component, package_name))
+    entry.write_text(_entry_module(component, package_name, bundled))
     return entry
 
 
-def fingerprint_of(stage_dir, component, plan, fmi=2):
+def fingerprint_of(stage_dir, component, plan, fmi=2, bundled=False):
     """SHA-256 over the staged files, the loader, the pythonfmu version and the build options.
 
     Taken over a stage made with the names of :data:`_UNNAMED`: the names derive from it."""
@@ -242,6 +273,10 @@ def fingerprint_of(stage_dir, component, plan, fmi=2):
     digest.update(f"{name} {library.__version__}\n{sorted(_options(component, fmi).items())}\n".encode())
     lazy = _LAZY_INITS[_PYTHONFMU_INIT_MEMBER if fmi == 2 else _PYTHONFMU3_INIT_MEMBER][1]
     digest.update(plan.fingerprint().encode() + lazy.encode())
+    if bundled:  # the interpreter it carries: this one's library and standard library
+        libpython = Path(plan.libpython)
+        digest.update(f"bundled {sys.version} {libpython.stat().st_size} {libpython.stat().st_mtime_ns}\n".encode()
+                      + Path(bundle.__file__).read_bytes())
     for path in sorted(p for p in stage_dir.rglob("*.py")):
         digest.update(path.relative_to(stage_dir).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     digest.update((_folder(component) / "README.md").read_bytes())  # shipped as documentation
@@ -295,10 +330,12 @@ def _isolated_imports(component, fingerprint):
         sys.modules.update(running)
 
 
-def build_fmu(name, out_dir, force=False, fmi=2):
+def build_fmu(name, out_dir, force=False, fmi=2, self_contained=True):
     """Build the FMI ``fmi`` (2 or 3) FMU of component ``name`` into ``out_dir`` unless it is up to date.
 
-    Returns a :class:`BuildResult`.
+    ``self_contained``: the FMU carries its interpreter (:mod:`.loader.bundle`) where this Python
+    can give one (a shared libpython, a C compiler); else, or with False, it uses the Python of
+    the machine that runs it.  Returns a :class:`BuildResult`.
     """
     if fmi not in FMI_VERSIONS:
         raise ValueError(f"FMI version {fmi!r}: only 2 and 3 are built")
@@ -310,16 +347,20 @@ def build_fmu(name, out_dir, force=False, fmi=2):
         tmp = Path(tmp)
         unnamed = tmp / "unnamed"
         unnamed.mkdir()
-        _stage(component, unnamed, fmi=fmi)
         plan = loader.loader_plan(fmi)
         warning = None if plan.problem is None else (
             f"{target.name} runs only in hosts with a Python interpreter: {plan.problem}")
-        fingerprint = fingerprint_of(unnamed, component, plan, fmi)
+        problem = bundle.bundle_problem(plan) if self_contained else None
+        bundled = self_contained and problem is None
+        note = None if problem is None else f"{target.name} uses the machine's Python: {problem}"
+        _stage(component, unnamed, fmi=fmi, bundled=bundled)
+        fingerprint = fingerprint_of(unnamed, component, plan, fmi, bundled)
+        done = dict(warning=warning, self_contained=bundled, note=note)
         if not force and target.exists() and fingerprint_in(target) == fingerprint:
-            return BuildResult(target, built=False, warning=warning)
+            return BuildResult(target, built=False, **done)
         stage_dir = tmp / "stage"
         stage_dir.mkdir()
-        slave = _stage(component, stage_dir, fingerprint, fmi)
+        slave = _stage(component, stage_dir, fingerprint, fmi, bundled)
         doc_dir = tmp / "documentation"
         _documentation(component, doc_dir)
         partial = tmp / target.name
@@ -345,13 +386,15 @@ def build_fmu(name, out_dir, force=False, fmi=2):
             # (a UUID 5 of the fingerprint): a build of the same sources anywhere gives the same FMU
             # identity, and its loader is the one compiled before (loader.compile_loader's cache).
             built_guid, guid = guid, str(uuid.uuid5(uuid.NAMESPACE_URL, f"wmr-cosim:{target.name}:{fingerprint}"))
-            partial = _install_loader(partial, plan, tmp, guid, fmi, replaces=built_guid)
+            partial = _install_loader(partial, plan, tmp, guid, fmi, replaces=built_guid, bundled=bundled)
+            if bundled:
+                _install_bundle(partial, fingerprint, fmi, tmp)
         with zipfile.ZipFile(partial, "a") as z:
             z.writestr(FINGERPRINT_MEMBER, json.dumps({"fingerprint": fingerprint, "guid": guid}) + "\n")
         out_dir.mkdir(parents=True, exist_ok=True)
         with atomic_write(target, "wb") as f, open(partial, "rb") as source:
             shutil.copyfileobj(source, f)
-    return BuildResult(target, built=True, warning=warning)
+    return BuildResult(target, built=True, **done)
 
 
 # pythonfmu's own package in the FMU's resources (pythonfmu3's in an FMI 3.0 FMU) imports its builder
@@ -402,7 +445,35 @@ _LAZY_INITS = {  # member -> (as shipped, its replacement)
 _TABLE_TYPES = {"Float64": "Real", "Int32": "Integer"}  # FMI 3.0 element -> the declaration's type
 
 
-def _install_loader(fmu, plan, tmp, guid, fmi=2, replaces=None):
+def _recorded_imports(fmu, fingerprint, fmi, tmp):
+    """The modules a run of ``fmu``'s code imports (:func:`.loader.bundle.record_imports`), once per content."""
+    from ..cache import cache_dir
+
+    cached = cache_dir("imports", f"{fingerprint}.json")
+    if cached.is_file():
+        os.utime(cached)
+        return json.loads(cached.read_text())
+    resources = tmp / "record"
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(resources, [n for n in z.namelist() if n.startswith("resources/")])
+    modules = bundle.record_imports(resources / "resources", fmi)
+    loader._keep_text(json.dumps(modules), cached)
+    return modules
+
+
+def _install_bundle(fmu, fingerprint, fmi, tmp):
+    """Add to ``fmu`` the interpreter it carries: the bundle of the modules its code imports, and the
+    licenses of what the bundle holds in its documentation."""
+    made = bundle.make_bundle(_recorded_imports(fmu, fingerprint, fmi, tmp))
+    folder = f"binaries/{loader.PLATFORM_FOLDERS[fmi]}/{bundle.FOLDER}"
+    with zipfile.ZipFile(fmu, "a", zipfile.ZIP_DEFLATED) as z:
+        for path, name in made.members():
+            z.write(path, f"{folder}/{name}")
+        for name, text in made.manifest["licenses"].items():
+            z.writestr(f"documentation/licenses/{name}.txt", text)
+
+
+def _install_loader(fmu, plan, tmp, guid, fmi=2, replaces=None, bundled=False):
     """A copy of ``fmu`` whose linux64 binary is the loader (checking ``guid``), pythonfmu's library beside it;
     in its model description ``guid`` replaces the GUID ``replaces`` (FMI 3.0: the instantiation token)."""
     with zipfile.ZipFile(fmu) as z:
@@ -416,10 +487,11 @@ def _install_loader(fmu, plan, tmp, guid, fmi=2, replaces=None):
         ]
         folder = f"binaries/{loader.PLATFORM_FOLDERS[fmi]}"
         binary = f"{folder}/{identifier}.so"
-        compiled = loader.compile_loader(identifier, variables, tmp / f"{identifier}.so", plan, tmp, guid)
+        compiled = loader.compile_loader(identifier, variables, tmp / f"{identifier}.so", plan, tmp, guid, bundled)
         manifest = {"libpython": plan.libpython, "python": f"{sys.version_info[0]}.{sys.version_info[1]}",
                     "library": f"{folder}/{loader.real_library_name(identifier)}",
-                    "environment": "WMR_COSIM_LIBPYTHON"}
+                    "environment": "WMR_COSIM_LIBPYTHON",
+                    "bundle": f"{folder}/{bundle.FOLDER}" if bundled else None}
         result = tmp / f"with_loader_{fmu.name}"
         with zipfile.ZipFile(result, "w", zipfile.ZIP_DEFLATED) as out:
             for info in z.infolist():
@@ -442,6 +514,6 @@ def _install_loader(fmu, plan, tmp, guid, fmi=2, replaces=None):
     return result
 
 
-def build_all(out_dir, force=False, fmi=2):
+def build_all(out_dir, force=False, fmi=2, self_contained=True):
     """Build the FMI ``fmi`` FMUs of all components into ``out_dir``; returns a list of :class:`BuildResult`."""
-    return [build_fmu(name, out_dir, force=force, fmi=fmi) for name in COMPONENTS]
+    return [build_fmu(name, out_dir, force=force, fmi=fmi, self_contained=self_contained) for name in COMPONENTS]

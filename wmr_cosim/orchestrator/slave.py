@@ -51,6 +51,7 @@ from fmpy.fmi3 import printLogMessage as print_fmi3_message
 
 from ..archive import safe_unpack
 from ..cache import cache_dir, prune
+from ..components.loader.bundle import FOLDER as BUNDLE
 from ..core.errors import UserError
 
 __all__ = ["FmuSlave", "FmiLog", "extracted_fmu", "STATUS_NAMES", "FMI_OK", "FMI_WARNING", "FMI_DISCARD", "FMI_FATAL"]
@@ -219,9 +220,11 @@ def _one_line(text):
 def _fmu_member(name):
     """Whether an FMU member is needed to run it here: the model description, the resources and
     this platform's binaries, by FMI 2.0's or FMI 3.0's name of the platform (not the documentation,
-    the sources or other platforms' binaries)."""
+    the sources or other platforms' binaries, nor the interpreter a self-contained FMU carries: this
+    process runs Python, which the FMU's loader uses)."""
     return (name == "modelDescription.xml" or name.startswith("resources/")
-            or name.startswith(f"binaries/{fmpy.platform}/") or name.startswith(f"binaries/{fmpy.platform_tuple}/"))
+            or any(name.startswith(f"binaries/{platform}/") and not name.startswith(f"binaries/{platform}/{BUNDLE}/")
+                   for platform in (fmpy.platform, fmpy.platform_tuple)))
 
 
 def _unpack_root():

@@ -38,6 +38,7 @@ __all__ = ["SOURCE", "REFUSAL_VR", "LoaderPlan", "loader_plan", "real_library_na
            "fmi_headers", "MANIFEST_MEMBER"]
 
 from ..fmu_slave import LOADER_MANIFEST, REFUSAL_VR, START_TIME_VR, STOP_TIME_VR
+from . import bundle
 
 SOURCE = Path(__file__).resolve().parent / "fmi2_loader.c"
 SOURCES = {2: SOURCE, 3: SOURCE.with_name("fmi3_loader.c")}
@@ -108,7 +109,7 @@ def _c_string(text):
     return '"' + str(text).replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _table(model_identifier, variables, plan, guid):
+def _table(model_identifier, variables, plan, guid, bundled=False):
     """The generated C source of table.h's definitions: names, the GUID and the variables by value reference."""
     codes = {"input": "i", "output": "o", "parameter": "p", "calculatedParameter": "c", "independent": "t"}
     types = {"Real": "R", "Integer": "I"}
@@ -124,6 +125,8 @@ def _table(model_identifier, variables, plan, guid):
         f"const char WMR_REAL_LIBRARY[] = {_c_string(real_library_name(model_identifier))};\n"
         f"const char WMR_LIBPYTHON[] = {_c_string(plan.libpython)};\n"
         f"const char WMR_LIBPYTHON_SONAME[] = {_c_string(plan.soname)};\n"
+        f"const char WMR_BUNDLE[] = {_c_string(bundle.FOLDER if bundled else '')};\n"
+        f"const char WMR_BUNDLE_PATH[] = {_c_string(':'.join(bundle.module_path()) if bundled else '')};\n"
         f"const wmr_variable WMR_VARIABLES[] = {{\n{rows}\n}};\n"
         "const unsigned WMR_N_VARIABLES = sizeof WMR_VARIABLES / sizeof WMR_VARIABLES[0];\n"
     )
@@ -174,6 +177,17 @@ def _keep(built, cached):
         pass  # no cache: the next build compiles again
 
 
+def _keep_text(text, cached):
+    """``text`` kept in the user's cache as ``cached``, as :func:`_keep` keeps a file."""
+    try:
+        cached.parent.mkdir(parents=True, exist_ok=True)
+        partial = cached.with_name(f".{cached.name}.{os.getpid()}.part")
+        partial.write_text(text)
+        os.replace(partial, cached)
+    except OSError:
+        pass
+
+
 def _loader_object(plan, work_dir):
     """The loader's code (``plan.source`` and the headers it includes) compiled to an object file, once
     per source, compiler and flags for every FMU: each FMU's loader is its table (names, GUID,
@@ -192,11 +206,12 @@ def _loader_object(plan, work_dir):
     return built
 
 
-def compile_loader(model_identifier, variables, out_path, plan, work_dir, guid):
+def compile_loader(model_identifier, variables, out_path, plan, work_dir, guid, bundled=False):
     """Compile the loader of one FMU into ``out_path``.
 
     ``variables`` holds ``(valueReference, name, type, causality)`` of every model variable;
-    ``guid`` is the ``guid`` of its model description, the only one ``fmi2Instantiate`` accepts.
+    ``guid`` is the ``guid`` of its model description, the only one ``fmi2Instantiate`` accepts;
+    ``bundled``: the FMU carries its interpreter (:mod:`.bundle`), which the loader starts.
     The loader's code is compiled once (:func:`_loader_object`, a fifth of a second) and linked with
     the FMU's generated table (a fortieth).  A loader made before from the same sources, table and
     compiler is taken from the user's cache (``loaders/``, named by their digest) instead: a build of
@@ -208,7 +223,7 @@ def compile_loader(model_identifier, variables, out_path, plan, work_dir, guid):
     work_dir = Path(work_dir)
     if not guid or any(ord(c) < 0x20 or ord(c) > 0x7E for c in guid):
         raise ValueError(f"{model_identifier}: the GUID {guid!r} is not printable ASCII")
-    text = _table(model_identifier, variables, plan, guid)
+    text = _table(model_identifier, variables, plan, guid, bundled)
     cached = cache_dir("loaders", f"{_digest(plan.fingerprint(), text, *_FLAGS, *_CONSTANTS, *_LINK)}.so")
     if cached.is_file():
         shutil.copyfile(cached, out_path)

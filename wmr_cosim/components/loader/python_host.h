@@ -9,6 +9,7 @@
 #ifndef WMR_PYTHON_HOST_H
 #define WMR_PYTHON_HOST_H
 
+#include <dirent.h>
 #include <dlfcn.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -71,6 +72,100 @@ static int python_home(const char *library, char *home, size_t size) {
     return 0;
 }
 
+/* The folder of the library this code is in (the FMU's binaries/<platform>), into dir; 0 if unknown. */
+static int own_folder(char *dir, size_t size) {
+    Dl_info self;
+    if (!dladdr((void *)&own_folder, &self) || !self.dli_fname) return 0;
+    const char *slash = strrchr(self.dli_fname, '/');
+    if (slash) snprintf(dir, size, "%.*s", (int)(slash - self.dli_fname), self.dli_fname);
+    else snprintf(dir, size, ".");
+    return 1;
+}
+
+static void set_flag(const char *name) {
+    int *flag = (int *)dlsym(RTLD_DEFAULT, name);
+    if (flag) *flag = 1;
+}
+
+/* The interpreter the FMU's code runs on, when the loader starts it, is isolated from the host's
+ * environment as far as the machine's Python allows: no site (the FMU's code is standard library
+ * only), no user site, no bytecode written (into the FMU's folder or the host's working
+ * directory).  A bundled one ignores PYTHON* variables too (its home and path are its own). */
+static void isolate(int bundled) {
+    set_flag("Py_NoUserSiteDirectory");
+    set_flag("Py_DontWriteBytecodeFlag");
+    if (!getenv("WMR_COSIM_PYTHON_SITE")) set_flag("Py_NoSiteFlag");
+    if (bundled) {
+        set_flag("Py_IgnoreEnvironmentFlag");
+        set_flag("Py_UTF8Mode");  /* whatever the host's locale: the bundle carries the UTF-8 codec only */
+    }
+}
+
+/* Load every shared library in folder/lib (what the bundle's extension modules link) that the process
+ * does not hold yet, each before the libraries that need it: an extension module loaded later finds
+ * them by their soname.  Returns 1, or 0 with why in tried. */
+static int preload_libraries(const char *folder, char *tried, size_t size) {
+    char dir[4200], path[4400];
+    snprintf(dir, sizeof dir, "%s/lib", folder);
+    DIR *d = opendir(dir);
+    if (!d) return 1;
+    char names[32][256];
+    int n = 0, pending[32];
+    for (struct dirent *e; (e = readdir(d)) && n < 32;)
+        if (e->d_name[0] != '.') snprintf(names[n], sizeof names[n], "%s", e->d_name), pending[n] = 1, n++;
+    closedir(d);
+    for (int progress = 1, left = n; progress && left;) {  /* in rounds: a library after those it needs */
+        progress = 0;
+        for (int i = 0; i < n; i++) {
+            if (!pending[i]) continue;
+            if (dlopen(names[i], RTLD_NOW | RTLD_NOLOAD)) { pending[i] = 0, left--, progress = 1; continue; }
+            snprintf(path, sizeof path, "%s/%s", dir, names[i]);
+            if (dlopen(path, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE)) pending[i] = 0, left--, progress = 1;
+        }
+    }
+    for (int i = 0; i < n; i++)
+        if (pending[i]) {
+            snprintf(path, sizeof path, "%s/%s", dir, names[i]);
+            dlopen(path, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE);
+            const char *why = dlerror();
+            append_tried(tried, size, path, why ? why : "not loadable");
+            return 0;
+        }
+    return 1;
+}
+
+/* Start the FMU's own interpreter, WMR_BUNDLE in the loader's folder (bundle.py): its libraries, its
+ * libpython, its home and module path, isolated.  1, or 0 with why in tried. */
+static int start_bundled(const char *folder, char *tried, size_t size) {
+    char library[4400], path[8800];
+    if (!preload_libraries(folder, tried, size)) return 0;
+    snprintf(library, sizeof library, "%s/%s", folder, WMR_LIBPYTHON_SONAME);
+    if (!try_libpython(library, tried, size)) return 0;
+    void (*initialize_ex)(int) = (void (*)(int))dlsym(RTLD_DEFAULT, "Py_InitializeEx");
+    void *(*save_thread)(void) = (void *(*)(void))dlsym(RTLD_DEFAULT, "PyEval_SaveThread");
+    void *(*decode_locale)(const char *, size_t *) =
+        (void *(*)(const char *, size_t *))dlsym(RTLD_DEFAULT, "Py_DecodeLocale");
+    void (*set_home)(const void *) = (void (*)(const void *))dlsym(RTLD_DEFAULT, "Py_SetPythonHome");
+    void (*set_path)(const void *) = (void (*)(const void *))dlsym(RTLD_DEFAULT, "Py_SetPath");
+    if (!initialize_ex || !save_thread || !decode_locale || !set_home || !set_path) {
+        append_tried(tried, size, library, "it lacks the functions that start an interpreter");
+        return 0;
+    }
+    size_t used = 0;  /* WMR_BUNDLE_PATH: entries relative to the folder, ':'-separated */
+    for (const char *entry = WMR_BUNDLE_PATH; *entry;) {
+        const char *end = strchr(entry, ':');
+        size_t length = end ? (size_t)(end - entry) : strlen(entry);
+        used += snprintf(path + used, sizeof path - used, "%s%s/%.*s", used ? ":" : "", folder, (int)length, entry);
+        entry += length + (end != NULL);
+    }
+    isolate(1);
+    set_home(decode_locale(folder, NULL));  /* both kept for the life of the process */
+    set_path(decode_locale(path, NULL));
+    initialize_ex(0);
+    save_thread();  /* pythonfmu takes the GIL with PyGILState_Ensure in every call */
+    return 1;
+}
+
 /* Start the interpreter that was loaded: its own home, no signal handlers, no site, GIL released. */
 static int start_interpreter(void) {
     int (*is_initialized)(void) = (int (*)(void))dlsym(RTLD_DEFAULT, "Py_IsInitialized");
@@ -79,7 +174,7 @@ static int start_interpreter(void) {
     void *(*decode_locale)(const char *, size_t *) =
         (void *(*)(const char *, size_t *))dlsym(RTLD_DEFAULT, "Py_DecodeLocale");
     void (*set_home)(const void *) = (void (*)(const void *))dlsym(RTLD_DEFAULT, "Py_SetPythonHome");
-    int *no_site = (int *)dlsym(RTLD_DEFAULT, "Py_NoSiteFlag");
+    void *no_site = dlsym(RTLD_DEFAULT, "Py_NoSiteFlag");
     if (!is_initialized || !initialize_ex || !save_thread) return 0;
     if (!is_initialized()) {
         Dl_info lib;
@@ -92,7 +187,8 @@ static int start_interpreter(void) {
                 if (wide) set_home(wide);
             }
         }
-        if (no_site && !getenv("WMR_COSIM_PYTHON_SITE")) *no_site = 1;
+        (void)no_site;
+        isolate(0);
         initialize_ex(0);
         save_thread();  /* pythonfmu takes the GIL with PyGILState_Ensure in every call */
     }
@@ -103,12 +199,37 @@ static int start_interpreter(void) {
  * WMR_REAL_LIBRARY beside this one, whose full name goes into path; its handle, or NULL with
  * load_error saying why. */
 static void *open_real_library(char *path, size_t size) {
-    if (!interpreter_in_process()) {
+    char folder[4096], bundle[4200];
+    if (!own_folder(folder, sizeof folder)) {
+        snprintf(load_error, sizeof load_error, "cannot find the folder of the FMU's library");
+        return NULL;
+    }
+    snprintf(bundle, sizeof bundle, "%s/%s", folder, WMR_BUNDLE);
+    if (interpreter_in_process() && WMR_BUNDLE[0]) {
+        char tried[1536] = "";  /* another FMU's interpreter: what this one's extension modules link */
+        Dl_info running;
+        char manifest[4200];
+        const char *slash;
+        if (dladdr(dlsym(RTLD_DEFAULT, "Py_IsInitialized"), &running) && running.dli_fname &&
+            (slash = strrchr(running.dli_fname, '/'))) {
+            snprintf(manifest, sizeof manifest, "%.*s/" WMR_BUNDLE_MANIFEST, (int)(slash - running.dli_fname),
+                     running.dli_fname);
+            if (is_file(manifest)) preload_libraries(bundle, tried, sizeof tried);  /* a bundled one */
+        }
+    } else if (!interpreter_in_process()) {
         char tried[1536] = "";
         static const char *newer[] = {"libpython3.12.so.1.0", "libpython3.13.so.1.0",
                                       "libpython3.14.so.1.0", NULL};
         const char *named = getenv("WMR_COSIM_LIBPYTHON");
         int found = try_libpython(named, tried, sizeof tried);
+        if (!found && WMR_BUNDLE[0] && !(named && *named)) {  /* the FMU's own interpreter */
+            if (!start_bundled(bundle, tried, sizeof tried)) {
+                snprintf(load_error, sizeof load_error, "cannot start the Python interpreter this FMU carries: %s",
+                         tried);
+                return NULL;
+            }
+            found = 2;  /* started */
+        }
         if (!found) found = try_libpython(WMR_LIBPYTHON, tried, sizeof tried);
         if (!found) found = try_libpython(WMR_LIBPYTHON_SONAME, tried, sizeof tried);
         for (const char **n = newer; !found && *n; n++)
@@ -121,19 +242,12 @@ static void *open_real_library(char *path, size_t size) {
                      tried);
             return NULL;
         }
-        if (!start_interpreter()) {
+        if (found == 1 && !start_interpreter()) {
             snprintf(load_error, sizeof load_error, "the loaded libpython has no Py_InitializeEx");
             return NULL;
         }
     }
-    Dl_info self;
-    if (!dladdr((void *)&open_real_library, &self) || !self.dli_fname) {
-        snprintf(load_error, sizeof load_error, "cannot find the folder of the FMU's library");
-        return NULL;
-    }
-    const char *slash = strrchr(self.dli_fname, '/');
-    int dir = slash ? (int)(slash - self.dli_fname) : 1;
-    snprintf(path, size, "%.*s/%s", dir, slash ? self.dli_fname : ".", WMR_REAL_LIBRARY);
+    snprintf(path, size, "%s/%s", folder, WMR_REAL_LIBRARY);
     void *handle = dlopen(path, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
     if (!handle) snprintf(load_error, sizeof load_error, "cannot load %s: %s", path, dlerror());
     return handle;
