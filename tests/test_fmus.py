@@ -267,7 +267,14 @@ def compiler_runs(monkeypatch):
 
     calls = []
     real_run = loader.subprocess.run
-    monkeypatch.setattr(loader.subprocess, "run", lambda command, **k: calls.append(command) or real_run(command, **k))
+    compiler = loader.loader_plan().compiler
+
+    def run(command, **k):  # the bundle's runs (its record of imports, strip, ldd) are not the compiler's
+        if command[0] == compiler:
+            calls.append(command)
+        return real_run(command, **k)
+
+    monkeypatch.setattr(loader.subprocess, "run", run)
     return calls
 
 
