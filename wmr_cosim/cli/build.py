@@ -1,4 +1,6 @@
-"""``wmr-cosim build``: the four FMUs and the paper-case SSP into a folder, as FMI 2.0, FMI 3.0 or both."""
+"""``wmr-cosim build``: the FMUs and the systems' SSPs into a folder, as FMI 2.0, FMI 3.0 or both."""
+
+import sys
 
 from . import add_command
 from ..fileio import ensure_output_dir
@@ -12,18 +14,25 @@ def add_commands(subparsers):
     p = add_command(
         subparsers, "build", build,
         help="build the FMUs and the paper-case SSP",
-        description="Build the four co-simulation FMUs wmr_plant, wmr_pifc, wmr_planner, "
-        "wmr_disturbance into --out, the archive paper_case.ssp of the system of Fig. 3 holding "
-        "them, and next to each FMU its reference results as the FMI cross-check rules keep them "
-        "(<model>_in.csv, <model>_ref.csv, <model>_ref.opt). --fmi 2 (the default): FMI 2.0 FMUs "
-        "(pythonfmu) and an SSP 1.0 archive in --out; --fmi 3: FMI 3.0 FMUs (pythonfmu3) and an "
-        "SSP 2.0 archive in the subfolder fmi3 of --out; --fmi both: both. Files that are up to "
-        "date are kept.",
+        description="Build the six co-simulation FMUs wmr_plant, wmr_pifc, wmr_planner, "
+        "wmr_disturbance, wmr_is_positioning and wmr_pedestrians into --out, the archives "
+        "paper_case.ssp (the system of Fig. 3) and intelligent_space.ssp holding them, and next to "
+        "each FMU its reference results as the FMI cross-check rules keep them (<model>_in.csv, "
+        "<model>_ref.csv, <model>_ref.opt). Each FMU carries the Python interpreter its code runs on "
+        "(about 3 MB), so that it runs in any host on any Linux x86-64 machine with glibc as new as "
+        "this one's, Python installed or not; --machine-python builds the small FMUs (0.3 MB) that "
+        "use the Python of the machine that runs them. --fmi 2 (the default): FMI 2.0 FMUs "
+        "(pythonfmu) and SSP 1.0 archives in --out; --fmi 3: FMI 3.0 FMUs (pythonfmu3) and SSP 2.0 "
+        "archives in the subfolder fmi3 of --out; --fmi both: both. Files that are up to date are "
+        "kept.",
     )
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     p.add_argument("--fmi", choices=sorted(FMI_CHOICES), default="2",
                    help="FMI version of the FMUs: 2 (into DIR), 3 (into DIR/fmi3) or both (default: 2)")
     p.add_argument("--force", action="store_true", help="rebuild even what is up to date")
+    p.add_argument("--machine-python", action="store_true",
+                   help="FMUs without an interpreter of their own: they use the Python 3.11+ (with its shared "
+                        "library) of the machine that runs them")
 
 
 def build(args):
@@ -33,13 +42,21 @@ def build(args):
     from ..ssp.paper_case import write_paper_case
 
     out = ensure_output_dir(args.out)
-    results = []
+    results, reasons = [], set()
     for fmi in FMI_CHOICES[args.fmi]:
         folder = out if fmi == 2 else ensure_output_dir(out / FMI3_FOLDER)
-        results += build_all(folder, force=args.force, fmi=fmi)
+        fmus = build_all(folder, force=args.force, fmi=fmi, self_contained=not args.machine_python)
+        results += fmus
         results += write_reference_results(folder, force=args.force)
         results.append(write_paper_case(folder, force=args.force, fmi=fmi))
         results.append(write_intelligent_space(folder, force=args.force, fmi=fmi))
+        # why the FMUs are not what was asked (the reason after the FMU's name): one line for all of them
+        reasons |= {(r.warning or r.note).split(": ", 1)[1] for r in fmus if r.warning or r.note}
+        small = any(r.warning for r in fmus)
     for result in results:
-        print(f"{'wrote' if result.built else 'up to date'} {result.path}")
+        kind = f" ({result.kind()})" if result.path.suffix == ".fmu" else ""
+        print(f"{'wrote' if result.built else 'up to date'} {result.path}{kind}")
+    for reason in sorted(reasons):
+        needs = "run only in hosts that run Python" if small else "use the Python of the machine that runs them"
+        print(f"warning: the FMUs {needs}: {reason}", file=sys.stderr)
     return 0
