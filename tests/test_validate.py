@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from wmr_cosim.cli import main
+from wmr_cosim.components.loader.elf import oldest_glibc
 from wmr_cosim.components.build import COMPONENTS, FINGERPRINT_MEMBER, fmu_path
 from wmr_cosim.validation import (LOADER_CONFIG, LOADER_KEYS, PLAIN_STRUCTURED_NAME, _fmu_problems, loader_problems,
                                   validate_fmu)
@@ -52,7 +53,7 @@ def with_loader(source, target, config=None, library=True):
         add[library_member] = b"\x7fELF not really"
     if config is not None:
         add[LOADER_CONFIG] = json.dumps(config).encode()
-    return rewrite(source, target, drop=(library_member, LOADER_CONFIG), add=add)
+    return rewrite(source, target, drop=(library_member, LOADER_CONFIG, "binaries/linux64/python/"), add=add)
 
 
 LOADER = {"libpython": "/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0", "python": "/usr/bin/python3.11"}
@@ -341,9 +342,12 @@ def test_command_line(fmu_dir, tmp_path, capsys):
     assert r.err == ""
     recorded = LOADER["libpython"]
     here = "present here" if Path(recorded).is_file() else "not on this machine"
+    with zipfile.ZipFile(complete) as z:
+        glibc = oldest_glibc([z.read("binaries/linux64/wmr_plant.so")])  # the fake pythonfmu library is no ELF
     assert r.out == (f"{complete}: OK (FMI 2.0 co-simulation FMU wmr_plant, 4 inputs, 6 outputs, 10 parameters; "
-                        f"in a host without Python it loads $WMR_COSIM_LIBPYTHON, else {recorded} ({here}), "
-                        "else libpython3.11.so.1.0 from the dynamic linker's path)\n")
+                     f"in a host without Python it loads $WMR_COSIM_LIBPYTHON, else {recorded} ({here}), "
+                     f"else libpython3.11.so.1.0 from the dynamic linker's path; its binaries need glibc {glibc} or "
+                     "newer)\n")
 
 
 def test_command_line_refusal_and_help(tmp_path, capsys):
@@ -366,3 +370,64 @@ def test_an_fmu_whose_model_description_is_not_of_its_build(fmu_dir, tmp_path, c
     assert status == 1
     assert f"{broken}: modelDescription.xml declares GUID {other}, but the FMU was built with GUID {built}: " \
            "its binary refuses fmi2Instantiate" in out
+
+
+# -- the interpreter a self-contained FMU carries ---------------------------------------------------
+
+BUNDLE = "binaries/linux64/python"
+
+
+def test_a_self_contained_fmu_says_so_with_the_glibc_its_binaries_need(fmu_dir, capsys):
+    """The glibc is read from the symbol versions (loader/elf.py); readelf, where there, says the same."""
+    import re
+    import shutil
+    import subprocess
+
+    fmu = fmu_path(fmu_dir, "planner")
+    status, out, _ = run(capsys, fmu)
+    assert status == 0
+    found = re.search(r"self-contained: it carries Python 3\.\d+ with the (\d+) modules its code imports, for hosts "
+                      r"without Python; its binaries need glibc (\d+\.\d+) or newer\)$", out[0])
+    assert found, out
+    with zipfile.ZipFile(fmu) as z:
+        manifest = json.loads(z.read(f"{BUNDLE}/wmr_python.json"))
+        assert int(found[1]) == len(manifest["modules"]) and found[2] == manifest["glibc"]
+        readelf = shutil.which("readelf")
+        if readelf:
+            versions = set()
+            for name in z.namelist():
+                if name.startswith("binaries/linux64/") and (name.endswith(".so") or ".so." in name):
+                    path = Path(z.extract(name, fmu_dir.parent / "elf"))
+                    text = subprocess.run([readelf, "-V", str(path)], capture_output=True, text=True).stdout
+                    versions |= {tuple(map(int, v)) for v in re.findall(r"Name: GLIBC_(\d+)\.(\d+)\b", text)}
+            assert found[2] == "{}.{}".format(*max(versions))
+
+
+def test_a_module_the_code_imports_missing_from_the_interpreter_is_named(fmu_dir, tmp_path, capsys):
+    """json: pythonfmu's slave imports it as it loads.  Taken out of the bytecode archive (and its manifest)."""
+    fmu = fmu_path(fmu_dir, "pifc")
+    with zipfile.ZipFile(fmu) as z:
+        archive = z.read(f"{BUNDLE}/python311.zip")
+        manifest = json.loads(z.read(f"{BUNDLE}/wmr_python.json"))
+    inner = io.BytesIO()
+    with zipfile.ZipFile(io.BytesIO(archive)) as old, zipfile.ZipFile(inner, "w") as new:
+        for name in old.namelist():
+            if not name.startswith("json/"):
+                new.writestr(name, old.read(name))
+    manifest["modules"] = [m for m in manifest["modules"] if m != "json" and not m.startswith("json.")]
+    broken = rewrite(fmu, tmp_path / "wmr_pifc.fmu", drop=(f"{BUNDLE}/python311.zip", f"{BUNDLE}/wmr_python.json"),
+                     add={f"{BUNDLE}/python311.zip": inner.getvalue(),
+                          f"{BUNDLE}/wmr_python.json": json.dumps(manifest).encode()})
+    status, out, _ = run(capsys, broken)
+    assert status == 1
+    assert f"{broken}: its code imports json, which the interpreter it carries does not hold" in out, out
+
+
+def test_a_module_in_the_manifest_but_not_in_the_fmu_and_a_missing_libpython_are_named(fmu_dir, tmp_path, capsys):
+    fmu = fmu_path(fmu_dir, "pifc")
+    broken = rewrite(fmu, tmp_path / "wmr_pifc.fmu",
+                     drop=(f"{BUNDLE}/libpython3.11.so.1.0", f"{BUNDLE}/lib-dynload/math.cpython-311-x86_64-linux-gnu.so"))
+    status, out, _ = run(capsys, broken)
+    assert status == 1
+    assert f"{broken}: the interpreter it carries: no {BUNDLE}/libpython3.11.so.1.0" in out, out
+    assert f"{broken}: the interpreter it carries: module math is in its manifest but not in it" in out, out

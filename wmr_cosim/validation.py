@@ -13,7 +13,10 @@ An FMU:
 * every unit defined in ``UnitDefinitions`` whose name is an SI unit this project uses has
   the base-unit exponents of that name (``m/s`` is m s^-1);
 * for this project's FMUs (those holding ``resources/wmr_cosim_build.json``): the interpreter
-  loader is there (:func:`loader_problems`).
+  loader is there (:func:`loader_problems`); a self-contained one carries the files of its
+  interpreter and every module its code imports as it loads (:func:`bundle_problems`, reading
+  the code's import statements from its entry module on); the summary says whether it is
+  self-contained and the oldest glibc its binaries load on (from their symbol versions).
 
 An SSP archive:
 
@@ -30,9 +33,11 @@ An SSP archive:
   may set (a parameter or an input), of a matching type and, where both declare one, unit.
 """
 
+import ast
 import io
 import json
 import re
+import struct
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
@@ -43,6 +48,9 @@ from fmpy.validation import validate_fmu as fmpy_validate_fmu
 from lxml import etree
 
 from .components.loader import MANIFEST_MEMBER, real_library_name
+from .components.loader.bundle import FOLDER as BUNDLE_FOLDER
+from .components.loader.bundle import MANIFEST as BUNDLE_MANIFEST
+from .components.loader.elf import needed, oldest_glibc
 from .components.record import FINGERPRINT_MEMBER
 from .components.interface import UNITS
 from .core.errors import UserError
@@ -50,7 +58,8 @@ from .ssp import schema
 from .ssp.common import NAMESPACES, SSD_NAME, relative_path
 from .ssp.model import type_kind
 
-__all__ = ["Report", "artefacts", "validate", "validate_fmu", "validate_ssp", "loader_problems",
+__all__ = ["Report", "artefacts", "validate", "validate_fmu", "validate_ssp", "loader_problems", "bundle_problems",
+           "imported_modules",
            "LINUX64", "LOADER_CONFIG", "LOADER_KEYS"]
 
 LINUX64 = "binaries/linux64"
@@ -153,6 +162,121 @@ def loader_problems(names, model_identifier, read, binaries=LINUX64):
     return problems
 
 
+def _bundle_manifest(names, read, binaries):
+    """The manifest of the interpreter the FMU carries (loader/bundle.py), or None for an FMU without one."""
+    member = f"{binaries}/{BUNDLE_FOLDER}/{BUNDLE_MANIFEST}"
+    if member not in names:
+        return None
+    try:
+        manifest = json.loads(read(member))
+    except ValueError:
+        return {}
+    return manifest if isinstance(manifest, dict) else {}
+
+
+def _module_imports(tree):
+    """The modules a module's top level imports (not in functions, nor in ``try`` blocks that catch ImportError):
+    ``(level, module, names)`` for each import statement."""
+    found = []
+
+    def visit(statements):
+        for node in statements:
+            if isinstance(node, ast.Import):
+                found.extend((0, alias.name, ()) for alias in node.names)
+            elif isinstance(node, ast.ImportFrom):
+                found.append((node.level, node.module or "", tuple(a.name for a in node.names)))
+            elif isinstance(node, ast.Try):
+                optional = any(isinstance(h.type, ast.Name) and h.type.id in ("ImportError", "ModuleNotFoundError")
+                               for h in node.handlers)
+                if not optional:
+                    visit(node.body)
+                visit(node.orelse)
+                visit(node.finalbody)
+            elif isinstance(node, (ast.If, ast.With)):
+                visit(node.body)
+                visit(getattr(node, "orelse", []))
+    visit(tree.body)
+    return found
+
+
+def imported_modules(names, read):
+    """The modules outside the FMU that its code imports as it loads: from its entry module
+    (``resources/slavemodule.txt``), following the FMU's own modules in ``resources/``; sorted names."""
+    own = {}
+    for name in names:
+        if name.startswith("resources/") and name.endswith(".py"):
+            parts = PurePosixPath(name[len("resources/"):]).with_suffix("").parts
+            if parts[-1] == "__init__":
+                own[".".join(parts[:-1])] = (name, True)
+            else:
+                own[".".join(parts)] = (name, False)
+    try:
+        entry = read("resources/slavemodule.txt").decode().strip()
+    except KeyError:
+        return []
+    seen, outside, queue = set(), set(), [entry]
+    while queue:
+        module = queue.pop()
+        if module in seen or module not in own:
+            continue
+        seen.add(module)
+        member, package = own[module]
+        try:
+            tree = ast.parse(read(member))
+        except SyntaxError:
+            continue
+        base = module if package else module.rpartition(".")[0]
+        for level, target, items in _module_imports(tree):
+            if level:
+                anchor = base
+                for _ in range(level - 1):
+                    anchor = anchor.rpartition(".")[0]
+                target = f"{anchor}.{target}" if target else anchor
+            candidates = [target] + [f"{target}.{item}" for item in items]
+            for candidate in candidates:
+                if candidate in own:
+                    queue.append(candidate)
+            parents = [".".join(target.split(".")[:i]) for i in range(1, target.count(".") + 2)]
+            for name in parents:
+                if name in own:
+                    queue.append(name)
+                elif name and name.split(".")[0] not in {m.split(".")[0] for m in own}:
+                    outside.add(name)
+    return sorted(outside)
+
+
+def bundle_problems(names, read, binaries):
+    """Problems of the interpreter a self-contained FMU carries: its files, and every module its code imports."""
+    manifest = _bundle_manifest(names, read, binaries)
+    if manifest is None:
+        return []
+    folder = f"{binaries}/{BUNDLE_FOLDER}"
+    if not manifest or not all(key in manifest for key in ("python", "libpython", "path", "modules")):
+        return [f"{folder}/{BUNDLE_MANIFEST}: not the manifest of an interpreter (keys python, libpython, path, "
+                "modules)"]
+    problems = [f"the interpreter it carries: no {folder}/{member}"
+                for member in [manifest["libpython"], *manifest.get("preload", ()), manifest["path"][0]]
+                if f"{folder}/{member}" not in names]
+    carried = set(manifest.get("frozen", ())) | set(manifest.get("builtin", ()))
+    archive = f"{folder}/{manifest['path'][0]}"
+    if archive in names:
+        try:
+            inner = set(zipfile.ZipFile(io.BytesIO(read(archive))).namelist())
+        except zipfile.BadZipFile:
+            return problems + [f"{archive}: not a zip archive"]
+        for module in manifest["modules"]:
+            stem = module.replace(".", "/")
+            if f"{stem}.pyc" in inner or f"{stem}/__init__.pyc" in inner or any(
+                    n.startswith(f"{folder}/lib-dynload/{module}.") for n in names):
+                carried.add(module)
+            else:
+                problems.append(f"the interpreter it carries: module {module} is in its manifest but not in it")
+    missing = [m for m in imported_modules(names, read) if m not in carried]
+    if missing:
+        problems.append(f"its code imports {', '.join(missing)}, which the interpreter it carries does not hold")
+    return problems
+
+
 def _unit_problems(md):
     problems = []
     for unit in md.unitDefinitions:
@@ -226,6 +350,7 @@ def _fmu_problems(fmu):
         problems += _unit_problems(md)
         if FINGERPRINT_MEMBER in names:  # this project's FMU
             problems += loader_problems(names, identifier, archive.read, folder)
+            problems += bundle_problems(names, archive.read, folder)
             problems += _guid_problems(md, archive.read)
     return problems, md
 
@@ -250,17 +375,38 @@ def _fmu_summary(md):
             f"{count('output')} outputs, {count('parameter')} parameters")
 
 
+def _elf_files(archive, names, folder):
+    """The bytes of the ELF shared libraries in ``folder`` of the FMU ``archive`` (others are skipped)."""
+    for name in sorted(names):
+        if name.startswith(f"{folder}/") and (name.endswith(".so") or ".so." in name):
+            data = archive.read(name)
+            try:
+                needed(data)
+            except (ValueError, struct.error, IndexError):
+                continue
+            yield data
+
+
 def loader_note(path):
-    """Which interpreter the FMU's loader takes in a host without Python, or "" for an FMU without one."""
+    """Which interpreter the FMU's loader takes in a host without Python, and the oldest glibc its binaries load
+    on; "" for an FMU without a loader."""
     try:
         with zipfile.ZipFile(path) as z:
             config = json.loads(z.read(LOADER_CONFIG))
+            names = set(z.namelist())
+            folder = PurePosixPath(config.get("library", f"{LINUX64}/x")).parent.as_posix()
+            manifest = _bundle_manifest(names, z.read, folder)
+            glibc = oldest_glibc(_elf_files(z, names, folder))
     except (KeyError, OSError, ValueError, zipfile.BadZipFile):
         return ""
+    needs = f"; its binaries need glibc {glibc} or newer" if glibc else ""
+    if manifest:
+        return (f"; self-contained: it carries Python {manifest.get('python')} with the {len(manifest.get('modules', ()))} "
+                f"modules its code imports, for hosts without Python{needs}")
     recorded = str(config.get("libpython", ""))
     here = "present here" if recorded and Path(recorded).is_file() else "not on this machine"
     return (f"; in a host without Python it loads $WMR_COSIM_LIBPYTHON, else {recorded} ({here}), "
-            f"else {Path(recorded).name} from the dynamic linker's path")
+            f"else {Path(recorded).name} from the dynamic linker's path{needs}")
 
 
 def validate_fmu(path):
