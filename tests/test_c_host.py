@@ -65,7 +65,8 @@ def unpack(fmu_dir, tmp_path):
     return _unpack
 
 
-def run_host(c_host, fmu, step, steps, outputs, real=None, integer=None, ramps=None, env=CLEAN_ENV, extra=()):
+def run_host(c_host, fmu, step, steps, outputs, real=None, integer=None, ramps=None, env=CLEAN_ENV, extra=(),
+             cwd=None):
     args = [str(c_host), str(fmu.dir), fmu.md.coSimulation.modelIdentifier, fmu.md.guid, repr(step), str(steps)]
     args += list(extra)
     for name, value in (real or {}).items():
@@ -75,7 +76,7 @@ def run_host(c_host, fmu, step, steps, outputs, real=None, integer=None, ramps=N
     for name, (a, b) in (ramps or {}).items():
         args += ["-t", f"{fmu.vr[name]}={a!r},{b!r}"]
     args += ["-o", ",".join(str(fmu.vr[n]) for n in outputs)]
-    done = subprocess.run(args, capture_output=True, text=True, env=env, timeout=120)
+    done = subprocess.run(args, capture_output=True, text=True, env=env, timeout=120, cwd=cwd)
     return done
 
 

@@ -165,7 +165,7 @@ def test_build_command_writes_the_ssp_then_keeps_it(cli_build):
     """The session's build (tests/conftest.py): two runs of the command on a folder that did not exist."""
     folder, lines = cli_build.folder, cli_build.first.lines
     assert cli_build.first.status == 0
-    assert sum(line.endswith(".fmu") for line in lines) == len(COMPONENTS)
+    assert sum(line.endswith(".fmu (self-contained: carries its Python)") for line in lines) == len(COMPONENTS)
     assert lines[-2:] == [f"wrote {folder / 'paper_case.ssp'}", f"wrote {folder / 'intelligent_space.ssp'}"]
     assert read_structure(folder / "paper_case.ssp") == paper_case_structure()
     assert cli_build.second.status == 0

@@ -62,7 +62,8 @@ def machine(tmp_path_factory, fmu_dir, fmu3_dir):
              "fmi3_host": compile_host(HOSTS / "fmi3_host.c", build / "fmi3_host")}
     runtime = set()
     known = subprocess.run(["/sbin/ldconfig", "-p"], capture_output=True, text=True).stdout
-    for name in ("libc.so.6", "libm.so.6", "libstdc++.so.6", "libgcc_s.so.1"):  # the C and C++ runtime
+    # the C and C++ runtime (libdl and libpthread: glibc's, named by the loader for glibc older than 2.34)
+    for name in ("libc.so.6", "libm.so.6", "libdl.so.2", "libpthread.so.0", "libstdc++.so.6", "libgcc_s.so.1"):
         runtime |= {Path(line.split(" => ")[1]) for line in known.splitlines()
                     if line.strip().startswith(name + " ") and "x86-64" in line}
     for name, binary in hosts.items():
@@ -210,3 +211,25 @@ def test_omsimulator_couples_the_paper_case_with_no_python_on_the_machine_as_our
                                                          expected, expected[0][1:])
     assert times == 1001
     assert difference <= TOLERANCE * max(1.0, abs(expected[1][time][expected[0].index(column)])), (column, time)
+
+
+def test_a_host_on_an_older_glibc_gets_one_line_naming_what_is_missing(machine, tmp_path):
+    """The carried libpython made to ask for a glibc version that no glibc has (GLIBC_9.x in place of its newest,
+    GLIBC_2.y, the name's hash no longer matching either): what a machine with an older glibc than the
+    build's sees.  The loader, which asks for little, loads; instantiation is refused with one log line."""
+    import re
+
+    source = machine / "fmus" / "2" / "wmr_pifc"
+    copy = machine / "fmus" / "old_glibc"
+    shutil.copytree(source, copy)
+    library = copy / "binaries" / "linux64" / "python" / "libpython3.11.so.1.0"
+    data = library.read_bytes()
+    newest = max(re.findall(rb"GLIBC_2\.\d\d\x00", data))
+    wanted = b"GLIBC_9." + newest[8:]
+    library.write_bytes(data.replace(newest, wanted))
+    _, model, token, vr = fmu_args(machine, 2, "pifc")
+    done = in_chroot(machine, "/bin/fmi2_host", "/fmus/old_glibc", model, token, "0.1", "2", "-o", str(vr["u"]))
+    assert done.returncode == 2  # fmi2Instantiate refused, not a crash
+    lines = [line for line in done.stderr.splitlines() if line.startswith("[")]
+    assert len(lines) == 1 and "logStatusFatal" in lines[0], done.stderr
+    assert f"version `{wanted[:-1].decode()}' not found" in lines[0], lines[0]

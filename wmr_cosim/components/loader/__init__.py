@@ -145,7 +145,9 @@ _FLAGS = ("-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-format-truncatio
 _CONSTANTS = (f"-DWMR_REFUSAL_VR={REFUSAL_VR}u", f"-DWMR_START_TIME_VR={START_TIME_VR}u",
               f"-DWMR_STOP_TIME_VR={STOP_TIME_VR}u")
 _LINK = ("-shared", "-Wl,-z,nodelete")
-_LIBRARIES = ("-ldl", "-lpthread", "-lm")
+# libdl and libpthread named even where glibc (2.34 and newer) keeps their functions in libc: an older glibc
+# finds them there (python_host.h binds the loader to their first versions)
+_LIBRARIES = ("-Wl,--no-as-needed", "-l:libdl.so.2", "-l:libpthread.so.0", "-Wl,--as-needed", "-lm")
 
 
 def _digest(*parts):
@@ -224,7 +226,7 @@ def compile_loader(model_identifier, variables, out_path, plan, work_dir, guid, 
     if not guid or any(ord(c) < 0x20 or ord(c) > 0x7E for c in guid):
         raise ValueError(f"{model_identifier}: the GUID {guid!r} is not printable ASCII")
     text = _table(model_identifier, variables, plan, guid, bundled)
-    cached = cache_dir("loaders", f"{_digest(plan.fingerprint(), text, *_FLAGS, *_CONSTANTS, *_LINK)}.so")
+    cached = cache_dir("loaders", f"{_digest(plan.fingerprint(), text, *_FLAGS, *_CONSTANTS, *_LINK, *_LIBRARIES)}.so")
     if cached.is_file():
         shutil.copyfile(cached, out_path)
         os.utime(cached)  # used: kept by prune

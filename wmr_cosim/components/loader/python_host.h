@@ -9,6 +9,18 @@
 #ifndef WMR_PYTHON_HOST_H
 #define WMR_PYTHON_HOST_H
 
+/* The few glibc functions the loader takes that moved into libc in glibc 2.34 (from libdl and libpthread,
+ * which the loader also names, so that an older glibc finds them there), bound to their first version:
+ * the loader then loads on any glibc since 2.7, and on an older one than the interpreter's it says in a
+ * log line which version is missing rather than failing to load at all. */
+#if defined(__x86_64__) && defined(__GLIBC__)
+__asm__(".symver dlopen,dlopen@GLIBC_2.2.5");
+__asm__(".symver dlsym,dlsym@GLIBC_2.2.5");
+__asm__(".symver dlerror,dlerror@GLIBC_2.2.5");
+__asm__(".symver dladdr,dladdr@GLIBC_2.2.5");
+__asm__(".symver pthread_once,pthread_once@GLIBC_2.2.5");
+#endif
+
 #include <dirent.h>
 #include <dlfcn.h>
 #include <stdio.h>
@@ -195,6 +207,42 @@ static int start_interpreter(void) {
     return 1;
 }
 
+/* Bring an interpreter into a process that has none: the libpython WMR_COSIM_LIBPYTHON names (an error
+ * if it does not load: it was asked for), else the FMU's own (WMR_BUNDLE, bundle.py), else the
+ * machine's: the one recorded at build, one of its name on the dynamic linker's path, a newer 3.x.
+ * 1, or 0 with load_error naming what is missing (a host on an older glibc: the version it lacks). */
+static int bring_interpreter(const char *bundle) {
+    char tried[1536] = "";
+    const char *named = getenv("WMR_COSIM_LIBPYTHON");
+    if (named && *named) {
+        if (!try_libpython(named, tried, sizeof tried)) {
+            snprintf(load_error, sizeof load_error, "WMR_COSIM_LIBPYTHON names a libpython that does not load: %s",
+                     tried);
+            return 0;
+        }
+    } else {
+        if (WMR_BUNDLE[0] && start_bundled(bundle, tried, sizeof tried)) return 1;
+        static const char *newer[] = {"libpython3.12.so.1.0", "libpython3.13.so.1.0", "libpython3.14.so.1.0", NULL};
+        int found = try_libpython(WMR_LIBPYTHON, tried, sizeof tried);
+        if (!found) found = try_libpython(WMR_LIBPYTHON_SONAME, tried, sizeof tried);
+        for (const char **n = newer; !found && *n; n++)
+            if (strcmp(*n, WMR_LIBPYTHON_SONAME) > 0) found = try_libpython(*n, tried, sizeof tried);
+        if (!found) {
+            snprintf(load_error, sizeof load_error,
+                     "no Python interpreter for this FMU (its model is Python code): tried %s; %s", tried,
+                     WMR_BUNDLE[0] ? "the interpreter it carries does not start here, nor is one installed"
+                                   : "install a Python 3 with its shared library (Debian: libpython3.11) or set "
+                                     "WMR_COSIM_LIBPYTHON to the path of a libpython3.x.so");
+            return 0;
+        }
+    }
+    if (!start_interpreter()) {
+        snprintf(load_error, sizeof load_error, "the loaded libpython has no Py_InitializeEx");
+        return 0;
+    }
+    return 1;
+}
+
 /* Bring a Python interpreter into the process (unless it has one) and open the real library,
  * WMR_REAL_LIBRARY beside this one, whose full name goes into path; its handle, or NULL with
  * load_error saying why. */
@@ -216,36 +264,8 @@ static void *open_real_library(char *path, size_t size) {
                      running.dli_fname);
             if (is_file(manifest)) preload_libraries(bundle, tried, sizeof tried);  /* a bundled one */
         }
-    } else if (!interpreter_in_process()) {
-        char tried[1536] = "";
-        static const char *newer[] = {"libpython3.12.so.1.0", "libpython3.13.so.1.0",
-                                      "libpython3.14.so.1.0", NULL};
-        const char *named = getenv("WMR_COSIM_LIBPYTHON");
-        int found = try_libpython(named, tried, sizeof tried);
-        if (!found && WMR_BUNDLE[0] && !(named && *named)) {  /* the FMU's own interpreter */
-            if (!start_bundled(bundle, tried, sizeof tried)) {
-                snprintf(load_error, sizeof load_error, "cannot start the Python interpreter this FMU carries: %s",
-                         tried);
-                return NULL;
-            }
-            found = 2;  /* started */
-        }
-        if (!found) found = try_libpython(WMR_LIBPYTHON, tried, sizeof tried);
-        if (!found) found = try_libpython(WMR_LIBPYTHON_SONAME, tried, sizeof tried);
-        for (const char **n = newer; !found && *n; n++)
-            if (strcmp(*n, WMR_LIBPYTHON_SONAME) > 0) found = try_libpython(*n, tried, sizeof tried);
-        if (!found) {
-            snprintf(load_error, sizeof load_error,
-                     "no Python interpreter for this FMU (its model is Python code): tried %s; "
-                     "install a Python 3 with its shared library (Debian: libpython3.11) or set "
-                     "WMR_COSIM_LIBPYTHON to the path of a libpython3.x.so",
-                     tried);
-            return NULL;
-        }
-        if (found == 1 && !start_interpreter()) {
-            snprintf(load_error, sizeof load_error, "the loaded libpython has no Py_InitializeEx");
-            return NULL;
-        }
+    } else if (!interpreter_in_process() && !bring_interpreter(bundle)) {
+        return NULL;
     }
     snprintf(path, size, "%s/%s", folder, WMR_REAL_LIBRARY);
     void *handle = dlopen(path, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);

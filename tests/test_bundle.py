@@ -1,0 +1,93 @@
+"""The interpreter a self-contained FMU carries (wmr_cosim/components/loader/bundle.py), on a machine that has
+Python too: what it holds, that the host's Python environment does not reach it, that it writes no bytecode,
+and that WMR_COSIM_LIBPYTHON still chooses the interpreter.  With no Python on the machine at all:
+tests/test_without_python.py."""
+
+import json
+import os
+import zipfile
+
+import pytest
+
+from test_c_host import CLEAN_ENV, c_host, run_host, table, unpack  # noqa: F401 (fixtures)
+from wmr_cosim.components.build import fmu_path
+from wmr_cosim.components.loader import bundle
+
+BUNDLE = "binaries/linux64/python"
+
+
+def test_the_fmu_carries_cpythons_license_and_those_of_the_libraries_it_holds(fmu_dir):
+    with zipfile.ZipFile(fmu_path(fmu_dir, "pifc")) as z:
+        names = set(z.namelist())
+        assert "PYTHON SOFTWARE FOUNDATION LICENSE" in z.read("documentation/licenses/CPython.txt").decode()
+        manifest = json.loads(z.read(f"{BUNDLE}/wmr_python.json"))
+    for library in manifest["preload"]:  # libuuid: its Debian copyright file
+        assert f"documentation/licenses/{library.split('/')[-1].split('.so')[0]}.txt" in names
+
+
+def test_the_bundle_holds_the_recorded_modules_and_nothing_of_the_fmus_own_code(fmu_dir):
+    with zipfile.ZipFile(fmu_path(fmu_dir, "plant")) as z:
+        manifest = json.loads(z.read(f"{BUNDLE}/wmr_python.json"))
+        inner = zipfile.ZipFile(__import__("io").BytesIO(z.read(f"{BUNDLE}/{bundle.module_path()[0]}"))).namelist()
+    assert "encodings/utf_8.pyc" in inner and "json/__init__.pyc" in inner  # startup, and pythonfmu's slave
+    assert not any(name.startswith(("_wmr_", "pythonfmu", "wmr_cosim")) for name in inner)
+    assert "_hashlib" not in manifest["modules"] and "_sha256" in manifest["modules"]  # no OpenSSL
+    assert all(name.endswith(".pyc") for name in inner)  # nothing to compile where the FMU runs
+    assert "ctypes" not in manifest["modules"]  # FMI 2.0: pythonfmu does not import it
+
+
+def test_the_hosts_python_environment_does_not_reach_it_and_it_writes_no_bytecode(c_host, unpack, tmp_path):
+    """PYTHONPATH with a module that shadows json and fails, a PYTHONHOME that is no Python, a working
+    directory of its own: the C host's run is the same as with a clean environment, and nothing is written."""
+    poison = tmp_path / "poison"
+    poison.mkdir()
+    (poison / "json.py").write_text("raise ImportError('the host environment reached the FMU')\n")
+    (poison / "math.py").write_text("raise ImportError('the host environment reached the FMU')\n")
+    pifc = unpack("pifc")
+    before = {p for p in pifc.dir.rglob("*")}
+    env = {**CLEAN_ENV, "PYTHONPATH": str(poison), "PYTHONHOME": str(tmp_path / "nowhere"), "PYTHONSTARTUP": "x"}
+    work = tmp_path / "work"
+    work.mkdir()
+    ramps = {"r": (0.02, 0.0), "y": (0.0, 0.0002)}
+    poisoned = run_host(c_host, pifc, 0.1, 50, ("u", "r_f", "e"), ramps=ramps, env=env, cwd=work)
+    clean = run_host(c_host, pifc, 0.1, 50, ("u", "r_f", "e"), ramps=ramps)
+    assert (table(poisoned) == table(clean)).all()
+    assert {p for p in pifc.dir.rglob("*")} == before and list(work.iterdir()) == []  # no __pycache__ anywhere
+
+
+def test_wmr_cosim_libpython_naming_a_library_that_does_not_load_is_one_line(c_host, unpack, tmp_path):
+    pifc = unpack("pifc")
+    missing = tmp_path / "libpython3.11.so.1.0"
+    done = run_host(c_host, pifc, 0.1, 1, ("u",), env={**CLEAN_ENV, "WMR_COSIM_LIBPYTHON": str(missing)})
+    assert done.returncode == 2
+    lines = [line for line in done.stderr.splitlines() if "logStatusFatal" in line]
+    assert len(lines) == 1 and f"WMR_COSIM_LIBPYTHON names a libpython that does not load: {missing}" in lines[0]
+
+
+def test_wmr_cosim_libpython_runs_the_fmu_on_the_named_interpreter(c_host, unpack):
+    """The machine's libpython, named, is the one the dynamic linker loads (LD_DEBUG=files), not the FMU's;
+    the run is the same (the same code on the same Python version)."""
+    from wmr_cosim.components.loader import loader_plan
+
+    pifc = unpack("pifc")
+    ramps = {"r": (0.02, 0.0), "y": (0.0, 0.0002)}
+    machine = loader_plan().libpython
+    named = run_host(c_host, pifc, 0.1, 30, ("u",), ramps=ramps,
+                     env={**CLEAN_ENV, "WMR_COSIM_LIBPYTHON": machine, "LD_DEBUG": "files"})
+    own = run_host(c_host, pifc, 0.1, 30, ("u",), ramps=ramps, env={**CLEAN_ENV, "LD_DEBUG": "files"})
+    carried = f"{BUNDLE}/libpython"
+    assert f"file={machine}" in named.stderr and carried not in named.stderr
+    assert carried in own.stderr and f"file={machine}" not in own.stderr
+    assert (table(named) == table(own)).all()
+
+
+def test_the_loader_itself_asks_for_glibc_2_7_at_most(fmu_dir, fmu3_dir):
+    """So that on an older glibc than the interpreter's it loads and says what is missing
+    (tests/test_without_python.py); pythonfmu's library and the interpreter ask for more."""
+    from wmr_cosim.components.loader.elf import glibc_versions, needed
+
+    for fmu, folder in ((fmu_path(fmu_dir, "plant"), "linux64"), (fmu_path(fmu3_dir, "plant"), "x86_64-linux")):
+        with zipfile.ZipFile(fmu) as z:
+            data = z.read(f"binaries/{folder}/wmr_plant.so")
+        assert max(glibc_versions(data)) <= (2, 7)
+        assert {"libdl.so.2", "libpthread.so.0"} <= set(needed(data))  # where glibc before 2.34 keeps dlopen
