@@ -466,9 +466,8 @@ def _install_bundle(fmu, fingerprint, fmi, tmp):
     licenses of what the bundle holds in its documentation."""
     made = bundle.make_bundle(_recorded_imports(fmu, fingerprint, fmi, tmp))
     folder = f"binaries/{loader.PLATFORM_FOLDERS[fmi]}/{bundle.FOLDER}"
+    made.add_to(fmu, f"{folder}/")
     with zipfile.ZipFile(fmu, "a", zipfile.ZIP_DEFLATED) as z:
-        for path, name in made.members():
-            z.write(path, f"{folder}/{name}")
         for name, text in made.manifest["licenses"].items():
             z.writestr(f"documentation/licenses/{name}.txt", text)
 
@@ -510,8 +509,30 @@ def _install_loader(fmu, plan, tmp, guid, fmi=2, replaces=None, bundled=False):
                         data = lazy.encode()
                     info.compress_type = zipfile.ZIP_DEFLATED  # pythonfmu stores its members uncompressed
                     out.writestr(info, data)
+                    if info.filename.startswith("resources/") and info.filename.endswith(".py"):
+                        out.writestr(_bytecode_member(info.filename), _bytecode(data, info.filename, tmp),
+                                     zipfile.ZIP_DEFLATED)
             out.writestr(loader.MANIFEST_MEMBER, json.dumps(manifest, indent=1) + "\n")
     return result
+
+
+def _bytecode_member(member):
+    """Where the interpreter looks for the bytecode of the module ``member`` (its ``__pycache__``)."""
+    folder, _, name = member.rpartition("/")
+    return f"{folder}/__pycache__/{name[:-3]}.{sys.implementation.cache_tag}.pyc"
+
+
+def _bytecode(source, member, tmp):
+    """The bytecode of ``source`` for this interpreter, checked against the source's hash when imported: the
+    FMU's code is not compiled where it runs (whose interpreter writes no bytecode), nor is an edited module
+    taken for its bytecode.  An interpreter of another version passes it by (its cache tag differs)."""
+    import py_compile
+
+    path, compiled = tmp / "module.py", tmp / "module.pyc"
+    path.write_bytes(source)
+    py_compile.compile(str(path), cfile=str(compiled), dfile=member, doraise=True,
+                       invalidation_mode=py_compile.PycInvalidationMode.CHECKED_HASH)
+    return compiled.read_bytes()
 
 
 def build_all(out_dir, force=False, fmi=2, self_contained=True):

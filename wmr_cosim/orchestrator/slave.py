@@ -246,6 +246,24 @@ def _unpack_root():
     return _ROOT[0]
 
 
+_DIGESTS = {}  # (path, inode, size, mtime, ctime) -> SHA-256 of the file's bytes, this process's
+
+
+def _content_digest(path):
+    """The SHA-256 of the file at ``path``, read once per file as it stands (a self-contained FMU is 3 MB,
+    and a run asks for each of its FMUs' twice)."""
+    stat = os.stat(path)
+    key = (os.path.realpath(path), stat.st_ino, stat.st_size, stat.st_mtime_ns, stat.st_ctime_ns)
+    digest = _DIGESTS.get(key)
+    if digest is None:
+        with open(path, "rb") as f:
+            digest = _DIGESTS[key] = hashlib.file_digest(f, "sha256").hexdigest()
+        if len(_DIGESTS) > 4096:  # a long sweep over files written anew: keep the table small
+            _DIGESTS.clear()
+            _DIGESTS[key] = digest
+    return digest
+
+
 def extracted_fmu(fmu_path, limits=None, label=None):
     """The folder holding the FMU at ``fmu_path`` unpacked: once per user and content.
 
@@ -255,8 +273,7 @@ def extracted_fmu(fmu_path, limits=None, label=None):
     folder and the bytecode, and later runs of this process too while the folder is there (it
     is unpacked again if the cache was removed meanwhile).  A failed unpacking leaves nothing behind.
     """
-    with open(fmu_path, "rb") as f:
-        digest = hashlib.file_digest(f, "sha256").hexdigest()
+    digest = _content_digest(fmu_path)
     with _EXTRACT_LOCK:
         folder = _EXTRACTED.get(digest)
         if folder is None or not os.path.isdir(folder):  # the cache may be cleared while a process lives

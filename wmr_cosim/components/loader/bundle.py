@@ -23,6 +23,7 @@ import json
 import os
 import py_compile
 import shutil
+import struct
 import subprocess
 import sys
 import sysconfig
@@ -148,6 +149,9 @@ def record_imports(resources_dir, fmi):
             if not (info["origin"] or "").startswith(resources)}
 
 
+_PACKED = "members.zip"  # beside the bundle's folder: its files compressed once, for every FMU
+
+
 @dataclass(frozen=True)
 class Bundle:
     """A made bundle: its folder (in the cache or a work folder) and its manifest."""
@@ -160,6 +164,37 @@ class Bundle:
         files = sorted(p for p in self.folder.rglob("*") if p.is_file() and p.name != MANIFEST)
         return [(p, p.relative_to(self.folder).as_posix()) for p in files] + [
             (self.folder / MANIFEST, MANIFEST)]
+
+    def add_to(self, fmu, prefix):
+        """Add the bundle's files to the zip archive ``fmu`` under ``prefix``, as compressed once.
+
+        Deflating 8 MB takes a third of a second; every FMU of a build would pay it.  The members are
+        copied from :data:`_PACKED` as they stand, compressed data, CRC and sizes, under their new names."""
+        packed = self.folder.parent / _PACKED
+        if not packed.is_file():
+            with zipfile.ZipFile(packed, "w", zipfile.ZIP_DEFLATED) as z:
+                for path, name in self.members():
+                    z.write(path, name)
+        with zipfile.ZipFile(packed) as source, open(packed, "rb") as raw, zipfile.ZipFile(fmu, "a") as out:
+            for info in source.infolist():
+                raw.seek(info.header_offset)
+                header = raw.read(30)
+                if header[:4] != b"PK\x03\x04":
+                    raise RuntimeError(f"{packed}: not a zip archive made by this module")
+                name_length, extra_length = struct.unpack("<HH", header[26:30])
+                raw.seek(info.header_offset + 30 + name_length + extra_length)
+                data = raw.read(info.compress_size)
+                copy = zipfile.ZipInfo(prefix + info.filename, info.date_time)
+                copy.compress_type, copy.CRC = info.compress_type, info.CRC
+                copy.compress_size, copy.file_size = info.compress_size, info.file_size
+                copy.external_attr = info.external_attr
+                copy.header_offset = out.fp.tell()
+                out.fp.write(copy.FileHeader())
+                out.fp.write(data)
+                out.filelist.append(copy)
+                out.NameToInfo[copy.filename] = copy
+                out.start_dir = out.fp.tell()  # where zipfile writes the central directory at close
+                out._didModify = True
 
 
 def _classify(modules):
@@ -239,9 +274,9 @@ def make_bundle(modules):
         [(n, str(p), p.stat().st_mtime_ns) for n, p, _ in sources], [(n, str(p)) for n, p in extensions],
     ]).encode()).hexdigest()[:32]
     cached = cache_dir("bundles", key)
-    if (cached / MANIFEST).is_file():
+    if (cached / "bundle" / MANIFEST).is_file():
         os.utime(cached)
-        return Bundle(cached, json.loads((cached / MANIFEST).read_text()))
+        return Bundle(cached / "bundle", json.loads((cached / "bundle" / MANIFEST).read_text()))
     version = f"{sys.version_info[0]}.{sys.version_info[1]}"
     work = Path(tempfile.mkdtemp(prefix="wmr_bundle_"))
     try:
@@ -279,14 +314,14 @@ def make_bundle(modules):
         cached.parent.mkdir(parents=True, exist_ok=True)
         partial = cached.with_name(f".{cached.name}.{os.getpid()}.part")
         shutil.rmtree(partial, ignore_errors=True)
-        shutil.copytree(folder, partial)
+        shutil.copytree(folder, partial / "bundle")
         try:
             os.replace(partial, cached)
         except OSError:  # made by another process meanwhile
             shutil.rmtree(partial, ignore_errors=True)
         prune(cached.parent)
-        if (cached / MANIFEST).is_file():
-            return Bundle(cached, manifest)
+        if (cached / "bundle" / MANIFEST).is_file():
+            return Bundle(cached / "bundle", manifest)
         kept = Path(tempfile.mkdtemp(prefix="wmr_bundle_"))  # no cache: this build's own copy
         shutil.copytree(folder, kept / "bundle")
         return Bundle(kept / "bundle", manifest)
