@@ -42,18 +42,25 @@ def host_section(component):
 """
     return f"""## In a host
 
-- The model is Python code: the FMU runs it on the user's machine, with the user's rights, in a
-  Python 3 interpreter (3.11 or newer; the standard library only).
+- The model is Python code: the FMU runs it on the user's machine, with the user's rights, and
+  carries the interpreter it runs on (`binaries/linux64/python/`: the building Python's libpython,
+  the standard-library modules its code imports and the libraries those link; their licenses in
+  `documentation/licenses`), so a host needs nothing but the C runtime (glibc as new as
+  `wmr-cosim validate` says). Built with `wmr-cosim build --machine-python` it carries none and
+  uses the machine's Python 3.11 or newer with its shared library.
 - `binaries/linux64/{model}.so` is the FMU's loader. In a host process that already runs Python
-  (fmpy, libcosimpy, ecospy) it uses that interpreter; in any other host (a C or C++ tool such as
-  ecos's command line, a compliance checker, OMSimulator, Simulink or Dymola on Linux) it loads a
-  shared libpython itself, from the first of: the file named by the environment variable
-  `WMR_COSIM_LIBPYTHON`; the one recorded at build (`resources/wmr_cosim_loader.json`, key
-  `libpython`); a library of the same name found by the dynamic linker (Debian: package
-  `libpython3.11`); a newer `libpython3.x.so.1.0`. Without any it refuses `fmi2Instantiate` with
-  a message saying so. `PYTHONHOME` is honoured; without it the interpreter's home is found next
-  to its library. pythonfmu's library, which the loader forwards to, is
-  `binaries/linux64/{model}_pythonfmu.so`. `wmr-cosim validate` checks that both are there.
+  (fmpy, libcosimpy, ecospy, OMSimulator's API) it uses that interpreter; in any other host (a C or
+  C++ tool such as ecos's or OMSimulator's command line, fmusim, the FMU Compliance Checker,
+  Simulink or Dymola on Linux) the first FMU starts the interpreter it carries, isolated from the
+  host's environment (no site, no user site, no `PYTHONHOME`/`PYTHONPATH`, no bytecode written), and
+  later FMUs run on it. `WMR_COSIM_LIBPYTHON` names another libpython to run on instead. Without
+  an interpreter of its own it loads one of the machine's: the one recorded at build
+  (`resources/wmr_cosim_loader.json`, key `libpython`), a library of the same name found by the
+  dynamic linker (Debian: package `libpython3.11`), a newer `libpython3.x.so.1.0`. When none
+  starts it refuses `fmi2Instantiate` with one log line saying why (an older glibc: the version it
+  lacks). pythonfmu's library, which the loader forwards to, is
+  `binaries/linux64/{model}_pythonfmu.so`. `wmr-cosim validate` checks that both are there, and
+  the interpreter's files and modules.
 {steps}- Its InitialUnknowns state their dependencies (every parameter, and the inputs of
   `initial_dependencies` in `component.py`); in initialization mode the outputs follow them.
 - A host whose process outlives the interpreter (a Python script ending while a C++ library of
