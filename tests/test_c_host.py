@@ -27,6 +27,7 @@ from wmr_cosim.core import paper_case
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
 EXIT_CHECK_SOURCE = Path(__file__).parent / "c_host" / "exit_check.c"
 LATE_CALLS_SOURCE = Path(__file__).parent / "c_host" / "late_calls.c"
+MISTAKES_SOURCE = Path(__file__).parent / "c_host" / "mistakes.c"
 STATE_SYMBOL = "_ZN12_GLOBAL__N_17pyStateE"  # pythonfmu's (anonymous namespace)::pyState
 # Only what a shell needs: no LD_PRELOAD, no LD_LIBRARY_PATH, no PYTHON* variables.
 CLEAN_ENV = {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8"}
@@ -237,3 +238,22 @@ def test_a_host_calling_after_the_interpreter_state_is_released_gets_answers_not
                           env=CLEAN_ENV, timeout=60)
     assert (done.returncode, done.stdout) == (0, "doStep 3 terminate 0 freed\n"), done.stderr
     assert "fmi2DoStep: the Python interpreter this FMU's model runs on has been finalized" in done.stderr
+
+
+@pytest.mark.parametrize("name", ["plant", "pifc"])
+def test_a_careless_host_gets_errors_not_crashes(unpack, tmp_path, name):
+    """The loader knows which instances and FMU states it handed out: a freed or made-up one is refused
+    without being touched; no resource location is refused before pythonfmu sees it (it aborted)."""
+    host = compile_host(MISTAKES_SOURCE, tmp_path / "mistakes")
+    fmu = unpack(name)
+    done = subprocess.run([str(host), str(fmu.dir), f"wmr_{name}", fmu.md.guid], capture_output=True, text=True,
+                          env=CLEAN_ENV, timeout=60)
+    assert done.returncode == 0, done.stderr
+    said = dict(line.split(" ", 1) if " " in line else (line, "") for line in done.stdout.splitlines())
+    assert said == {"instantiate-without-resources": "null", "free-state": "0", "set-freed-state": "3",
+                    "free-freed-state": "3", "set-random-bytes": "3", "size-of-random-bytes": "3",
+                    "step-after-mistakes": "0", "step-after-free": "3", "terminate-after-free": "3",
+                    "freed-twice": "", "step-on-random-bytes": "3", "survived": ""}, done.stdout
+    assert "fmi2Instantiate: the host passed no resource location (NULL)" in done.stderr
+    assert done.stderr.count("it is not a state this FMU handed out") == 3
+    assert "freed already" in done.stderr

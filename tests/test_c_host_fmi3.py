@@ -128,3 +128,17 @@ def test_without_any_python_the_fmu_says_what_it_needs(c_host3, unpack3, tmp_pat
                 env={**CLEAN_ENV, "WMR_COSIM_LIBPYTHON": str(shared)})
     assert table(done)[-1, 1] == pytest.approx(paper_case.START[0])
     assert math.isfinite(table(done)[-1, 1])
+
+
+def test_a_careless_fmi3_host_gets_errors_not_crashes(unpack3, tmp_path):
+    """fmi3FreeInstance twice, a step after it, a freed or made-up state: refused, untouched (they crashed)."""
+    import subprocess
+
+    host = compile_host(Path(__file__).parent / "c_host" / "mistakes3.c", tmp_path / "mistakes3")
+    pifc = unpack3("pifc")
+    done = subprocess.run([str(host), str(pifc.dir), "wmr_pifc", pifc.md.guid], capture_output=True, text=True,
+                          env=CLEAN_ENV, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines() == ["instantiate-without-resources null", "free-state 0", "set-freed-state 3",
+                                        "set-random-bytes 3", "step-after-free 3", "freed-twice", "survived"]
+    assert "fmi3InstantiateCoSimulation: the host passed no resource location (NULL)" in done.stderr

@@ -241,7 +241,7 @@ def test_refused_calls_are_errors_and_the_instance_completes_its_run(fmu3_dir, f
     refused(s.enterInitializationMode, said="not allowed in step mode")
     other = initialized(plant, "p")
     foreign = other.getFMUState()
-    refused(s.setFMUState, foreign, said="it is a state of wmr_plant, not of wmr_pifc")
+    refused(s.setFMUState, foreign, said="it is not a state this FMU handed out")
     s.setFloat64([vr["r"]], [1.0])
     for k in range(10):
         s.doStep(0.1 * k, 0.1)

@@ -205,12 +205,12 @@ def test_a_state_of_another_fmu_type_is_refused(plant_host):
     foreign = pifc.getFMUstate()
     plant, twin = stepped_plant(host, "plant"), stepped_plant(host, "twin")
     assert set_state_status(plant, foreign) == refusal_status(fmu)
-    assert ("fmi2SetFMUstate: state refused, the instance is unchanged: it is a state of wmr_pifc, "
-            "not of wmr_plant") in host.text()
-    # the same through bytes
+    assert ("fmi2SetFMUstate: state refused, the instance is unchanged: it is not a state this FMU handed out "
+            "(another FMU's, one freed already, or none at all)") in host.text()  # the plant's loader knows its own
+    # the same through bytes: deserialized by the plant, the slave reads whose it is
     state = plant.deSerializeFMUstate(pifc.serializeFMUstate(foreign))
     assert set_state_status(plant, state) == refusal_status(fmu)
-    assert host.text().count("it is a state of wmr_pifc, not of wmr_plant") == 2
+    assert host.text().count("it is a state of wmr_pifc, not of wmr_plant") == 1
     plant.freeFMUstate(state)
     pifc.freeFMUstate(foreign)
     assert_unchanged_and_usable(plant, twin)

@@ -2,8 +2,10 @@
 once and linked with each FMU's generated table at build time.
 
 Both include ``table.h`` (the declarations of the FMU's table, which each FMU's ``wmr_table.c``
-defines), ``python_host.h`` (bringing the interpreter, opening pythonfmu's library) and
-``instances.h`` (an instance's phase, refusals, the check of value references).  What follows
+defines), ``python_host.h`` (bringing the interpreter, the FMU's own or the machine's, opening
+pythonfmu's library), ``instances.h`` (an instance's phase, the registry of the instances and
+FMU states handed out, refusals, the check of value references) and ``calls.h`` (what each call
+does around pythonfmu's): the two files are thin faces of FMI 2.0 and FMI 3.0 over them.  What follows
 says it for FMI 2.0; the FMI 3.0 loader does the same with FMI 3.0's calls, at
 ``binaries/x86_64-linux/<model>.so``, and also hands the start time to the slave (pythonfmu3
 drops it; see its header).
@@ -18,9 +20,9 @@ model description and refuses ``fmi2Instantiate`` for any other (pythonfmu's lib
 ignores the GUID).  See the C file's header.
 
 Which libpython it loads, in order: the file named by the environment variable
-``WMR_COSIM_LIBPYTHON``; the one of the Python that built the FMU (recorded here and in
-``resources/wmr_cosim_loader.json``); a library of the same name found by the dynamic
-linker; a newer ``libpython3.x.so.1.0``.
+``WMR_COSIM_LIBPYTHON``; the one the FMU carries (:mod:`.bundle`); the one of the Python that
+built the FMU (recorded here and in ``resources/wmr_cosim_loader.json``); a library of the same
+name found by the dynamic linker; a newer ``libpython3.x.so.1.0``.
 
 Building needs a C compiler (``$CC`` or ``cc``) and a Python built with
 ``--enable-shared``; without either, :func:`loader_plan` says why and the FMU keeps
@@ -43,7 +45,7 @@ from . import bundle
 SOURCE = Path(__file__).resolve().parent / "fmi2_loader.c"
 SOURCES = {2: SOURCE, 3: SOURCE.with_name("fmi3_loader.c")}
 # Included by both: the interpreter and pythonfmu's library; the instance and its bookkeeping
-COMMON = tuple(SOURCE.with_name(name) for name in ("table.h", "python_host.h", "instances.h"))
+COMMON = tuple(SOURCE.with_name(name) for name in ("table.h", "python_host.h", "instances.h", "calls.h"))
 # binaries/<folder> of the Linux x86-64 binary: FMI 2.0's platform name, FMI 3.0's
 PLATFORM_FOLDERS = {2: "linux64", 3: "x86_64-linux"}
 MANIFEST_MEMBER = f"resources/{LOADER_MANIFEST}"

@@ -12,11 +12,12 @@
  *    function. Otherwise the C code and the XML file of the FMU are not consistent to each
  *    other. This argument cannot be null." So NULL and "" are refused as well;
  *  - uses the host's interpreter when the process has one (a Python host never gets a second
- *    one), and otherwise loads a shared libpython, from the first of: the file named by the
- *    environment variable WMR_COSIM_LIBPYTHON, the file recorded at build (WMR_LIBPYTHON), the
- *    library of that name found by the dynamic linker (WMR_LIBPYTHON_SONAME), newer 3.x ones;
- *    it initializes it without signal handlers and without `site` (the FMU's code is standard
- *    library only), and never finalizes it;
+ *    one), and otherwise loads a shared libpython: the file named by the environment variable
+ *    WMR_COSIM_LIBPYTHON, else the interpreter the FMU carries (WMR_BUNDLE, bundle.py), else the
+ *    machine's: the file recorded at build (WMR_LIBPYTHON), the library of that name found by the
+ *    dynamic linker (WMR_LIBPYTHON_SONAME), newer 3.x ones; it initializes it isolated, without
+ *    signal handlers and without `site` (the FMU's code is standard library only), and never
+ *    finalizes it;
  *  - refuses what FMI forbids, with fmi2Error and a log line, before pythonfmu sees it (there,
  *    any Python exception is fmi2Fatal and destroys the instance): unknown value references,
  *    wrong types, setting an output, a calculated parameter, or a parameter after
@@ -32,7 +33,13 @@
  *    library would release it twice (python_host.h);
  *  - once the interpreter is gone (finalized by a host that makes FMI calls after it, or its state
  *    released at exit), calls nothing of pythonfmu's: fmi2Terminate and fmi2FreeInstance return
- *    and release only what is the loader's, every other call is fmi2Error with a log line.
+ *    and release only what is the loader's, every other call is fmi2Error with a log line;
+ *  - knows which instances and FMU states it handed out (instances.h): a freed or made-up one is
+ *    refused without being touched (fmi2FreeInstance twice, a step after it, a freed state set);
+ *    no resource location is refused at fmi2Instantiate (pythonfmu aborted on it).
+ *
+ * This file is the FMI 2.0 face: what a call does around pythonfmu's is calls.h's, shared with
+ * fmi3_loader.c; the interpreter is python_host.h's.
  *
  * Compiled once by wmr_cosim.components.loader, and linked with each FMU's generated table (table.h).
  */
@@ -123,6 +130,8 @@ static int slave_status(instance *w) {
     return status != fmi2OK ? REFUSED : code;
 }
 
+#include "calls.h"  /* the registry's use, instantiation's checks, the moves between phases */
+
 /* ---- FMI 2.0 ------------------------------------------------------------------------- */
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -133,27 +142,11 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
     const char *name = instanceName ? instanceName : "";
     if (!functions || !functions->logger) return NULL;  /* FMI 2.0 requires a logger */
-    if (!fmuGUID || strcmp(fmuGUID, WMR_GUID) != 0) {  /* checked before any Python is loaded */
-        instance host_only = {.host = *functions, .name = (char *)name};
-        if (!fmuGUID || !*fmuGUID)
-            say(&host_only, fmi2Error, "logStatusError",
-                "%s: fmi2Instantiate: the host passed no GUID (%s); FMI 2.0 requires the guid of the FMU's "
-                "modelDescription.xml, %s", WMR_MODEL_NAME, fmuGUID ? "an empty string" : "NULL", WMR_GUID);
-        else
-            say(&host_only, fmi2Error, "logStatusError",
-                "%s: fmi2Instantiate: GUID %.200s does not match this FMU's GUID %s: the model description the "
-                "host read is not the one this binary was built with", WMR_MODEL_NAME, fmuGUID, WMR_GUID);
+    instance host_only = {.host = *functions, .name = (char *)name};
+    if (refused_token(&host_only, "fmi2Instantiate", "GUID", "GUID ", "FMI 2.0 requires the guid", fmuGUID) ||
+        cannot_make(&host_only, "fmi2Instantiate", fmuResourceLocation))
         return NULL;
-    }
-    pthread_once(&load_once, load);
-    const char *why = cannot_instantiate();
-    if (why) {
-        instance host_only = {.host = *functions, .name = (char *)name};
-        say(&host_only, fmi2Fatal, "logStatusFatal", "%s: %s", WMR_MODEL_NAME, why);
-        return NULL;
-    }
     if (fmuType != fmi2CoSimulation) {
-        instance host_only = {.host = *functions, .name = (char *)name};
         say(&host_only, fmi2Error, "logStatusError",
             "%s is a co-simulation FMU: it cannot be instantiated for model exchange", WMR_MODEL_NAME);
         return NULL;
@@ -168,9 +161,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     w->ours.logger = relay;
     w->ours.componentEnvironment = w;
     w->logging = loggingOn == fmi2True;
-    w->inner = real.fmi2Instantiate(name, fmuType, fmuGUID, fmuResourceLocation, &w->ours, visible,
-                                    fmi2True);
-    if (!w->inner) {
+    w->inner = real.fmi2Instantiate(name, fmuType, fmuGUID, fmuResourceLocation, &w->ours, visible, fmi2True);
+    if (!made(w, real.fmi2FreeInstance)) {
         free(w->name);
         free(w);
         return NULL;
@@ -180,8 +172,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 
 void fmi2FreeInstance(fmi2Component c) {
     instance *w = (instance *)c;
-    if (!w) return;
-    if (!outlived(w) && w->phase != LOST) real.fmi2FreeInstance(w->inner);
+    if (!freeing(w, real.fmi2FreeInstance)) return;
     free(w->name);
     free(w);
 }
@@ -215,29 +206,15 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    instance *w = (instance *)c;
-    fmi2Status s = in_phase(w, "fmi2ExitInitializationMode", IN(INITIALIZATION));
-    if (s != fmi2OK) return s;
-    s = passed(w, real.fmi2ExitInitializationMode(w->inner));
-    if (s > fmi2Warning) return s;
-    if (slave_status(w) & REFUSED) return w->phase == LOST ? fmi2Fatal : fmi2Error;  /* still initializing */
-    w->phase = STEPPING;
-    return s;
+    return exit_initialization((instance *)c, "fmi2ExitInitializationMode", real.fmi2ExitInitializationMode);
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
-    instance *w = (instance *)c;
-    if (outlived(w)) return fmi2OK;
-    fmi2Status s = in_phase(w, "fmi2Terminate", IN(STEPPING));
-    if (s != fmi2OK) return s;
-    return moved(w, real.fmi2Terminate(w->inner), TERMINATED);
+    return terminating((instance *)c, "fmi2Terminate", real.fmi2Terminate);
 }
 
 fmi2Status fmi2Reset(fmi2Component c) {
-    instance *w = (instance *)c;
-    fmi2Status s = usable(w, "fmi2Reset");
-    if (s != fmi2OK) return s;
-    return moved(w, real.fmi2Reset(w->inner), INSTANTIATED);
+    return resetting((instance *)c, "fmi2Reset", real.fmi2Reset);
 }
 
 /* Get and set Real and Integer: checked here, then pythonfmu's (the hot path: a few compares). */
@@ -270,48 +247,40 @@ NO_VARIABLES_OF(fmi2GetString, "String", fmi2String, )
 NO_VARIABLES_OF(fmi2SetString, "String", fmi2String, const)
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    instance *w = (instance *)c;
-    fmi2Status s = usable(w, "fmi2GetFMUstate");
-    return s != fmi2OK ? s : passed(w, real.fmi2GetFMUstate(w->inner, state));
+    return state_taken((instance *)c, "fmi2GetFMUstate", state, real.fmi2GetFMUstate, real.fmi2FreeFMUstate);
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     instance *w = (instance *)c;
-    fmi2Status s = usable(w, "fmi2SetFMUstate");
-    if (s != fmi2OK) return s;
-    if (!state) return REFUSE(w, "fmi2SetFMUstate: no state given");
-    s = passed(w, real.fmi2SetFMUstate(w->inner, state));
-    if (s > fmi2Warning) return s;
-    int code = slave_status(w);
-    if (code & REFUSED) return w->phase == LOST ? fmi2Fatal : fmi2Error;
-    w->phase = (code & INITIALIZED) ? STEPPING : INITIALIZATION;  /* where the state was taken */
-    return s;
+    fmi2Status s = state_checked(w, "fmi2SetFMUstate", state);
+    return s != fmi2OK ? s : state_set(w, real.fmi2SetFMUstate(w->inner, state));
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    instance *w = (instance *)c;
-    fmi2Status s = usable(w, "fmi2FreeFMUstate");
-    if (s != fmi2OK || !state || !*state) return s;
-    return passed(w, real.fmi2FreeFMUstate(w->inner, state));
+    return state_freed((instance *)c, "fmi2FreeFMUstate", state, real.fmi2FreeFMUstate);
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
     instance *w = (instance *)c;
-    fmi2Status s = usable(w, "fmi2SerializedFMUstateSize");
+    fmi2Status s = state_checked(w, "fmi2SerializedFMUstateSize", state);
+    if (s == fmi2OK && !size) return REFUSE(w, "fmi2SerializedFMUstateSize: no place for the size given");
     return s != fmi2OK ? s : passed(w, real.fmi2SerializedFMUstateSize(w->inner, state, size));
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
     instance *w = (instance *)c;
-    fmi2Status s = usable(w, "fmi2SerializeFMUstate");
+    fmi2Status s = state_checked(w, "fmi2SerializeFMUstate", state);
+    if (s == fmi2OK && !bytes) return REFUSE(w, "fmi2SerializeFMUstate: no buffer given");
     return s != fmi2OK ? s : passed(w, real.fmi2SerializeFMUstate(w->inner, state, bytes, size));
 }
 
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size,
-                                   fmi2FMUstate *state) {
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
     instance *w = (instance *)c;
     fmi2Status s = usable(w, "fmi2DeSerializeFMUstate");
-    return s != fmi2OK ? s : passed(w, real.fmi2DeSerializeFMUstate(w->inner, bytes, size, state));
+    if (s == fmi2OK && (!bytes || !state)) return REFUSE(w, "fmi2DeSerializeFMUstate: no bytes or no place given");
+    if (s != fmi2OK) return s;
+    *state = NULL;
+    return state_made(w, real.fmi2DeSerializeFMUstate(w->inner, bytes, size, state), state, real.fmi2FreeFMUstate);
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
@@ -342,15 +311,9 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                       fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     instance *w = (instance *)c;
-    fmi2Status s = in_phase(w, "fmi2DoStep", IN(STEPPING));
-    if (s != fmi2OK) return s;
-    if (!(communicationStepSize > 0) || !isfinite(communicationStepSize) ||
-        !isfinite(currentCommunicationPoint))
-        return REFUSE(w, "fmi2DoStep: communication step %g s at t = %g s: the step must be finite and > 0",
-                      communicationStepSize, currentCommunicationPoint);
-    s = passed(w, real.fmi2DoStep(w->inner, currentCommunicationPoint, communicationStepSize,
-                                  noSetFMUStatePriorToCurrentPoint));
-    return s == fmi2Discard ? fmi2Error : s;  /* the slave refused the step and said why */
+    fmi2Status s = step_checked(w, "fmi2DoStep", currentCommunicationPoint, communicationStepSize);
+    return s != fmi2OK ? s : stepped(w, real.fmi2DoStep(w->inner, currentCommunicationPoint, communicationStepSize,
+                                                         noSetFMUStatePriorToCurrentPoint));
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {

@@ -104,6 +104,8 @@ static int slave_status(instance *w) {
     return status != fmi3OK ? REFUSED : code;
 }
 
+#include "calls.h"  /* the registry's use, instantiation's checks, the moves between phases */
+
 /* ---- FMI 3.0 ------------------------------------------------------------------------- */
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
@@ -118,31 +120,16 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
     instance host_only = {.host_environment = instanceEnvironment, .host_logger = logMessage};
     (void)intermediateUpdate;
-    if (!instantiationToken || strcmp(instantiationToken, WMR_GUID) != 0) {  /* before any Python */
-        if (!instantiationToken || !*instantiationToken)
-            say(&host_only, fmi3Error, "logStatusError",
-                "%s: fmi3InstantiateCoSimulation: the host passed no instantiationToken (%s); FMI 3.0 requires "
-                "the one of the FMU's modelDescription.xml, %s", WMR_MODEL_NAME,
-                instantiationToken ? "an empty string" : "NULL", WMR_GUID);
-        else
-            say(&host_only, fmi3Error, "logStatusError",
-                "%s: fmi3InstantiateCoSimulation: instantiationToken %.200s does not match this FMU's %s: the "
-                "model description the host read is not the one this binary was built with", WMR_MODEL_NAME,
-                instantiationToken, WMR_GUID);
+    if (refused_token(&host_only, "fmi3InstantiateCoSimulation", "instantiationToken", "",
+                      "FMI 3.0 requires the one", instantiationToken))
         return NULL;
-    }
     if (nRequiredIntermediateVariables > 0 && requiredIntermediateVariables) {
         say(&host_only, fmi3Error, "logStatusError",
             "%s: fmi3InstantiateCoSimulation: intermediate variables are not provided (providesIntermediateUpdate "
             "is false)", WMR_MODEL_NAME);
         return NULL;
     }
-    pthread_once(&load_once, load);
-    const char *why = cannot_instantiate();
-    if (why) {
-        say(&host_only, fmi3Fatal, "logStatusFatal", "%s: %s", WMR_MODEL_NAME, why);
-        return NULL;
-    }
+    if (cannot_make(&host_only, "fmi3InstantiateCoSimulation", resourcePath)) return NULL;
     instance *w = calloc(1, sizeof *w);
     if (!w) return NULL;
     *w = host_only;
@@ -150,7 +137,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     w->inner = real.fmi3InstantiateCoSimulation(instanceName ? instanceName : "", instantiationToken, resourcePath,
                                                 visible, fmi3True, eventModeUsed, earlyReturnAllowed, NULL, 0, w,
                                                 relay, NULL);
-    if (!w->inner) {
+    if (!made(w, real.fmi3FreeInstance)) {
         free(w);
         return NULL;
     }
@@ -184,9 +171,7 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
 
 void fmi3FreeInstance(fmi3Instance c) {
     instance *w = (instance *)c;
-    if (!w) return;
-    if (!outlived(w) && w->phase != LOST) real.fmi3FreeInstance(w->inner);
-    free(w);
+    if (freeing(w, real.fmi3FreeInstance)) free(w);
 }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean loggingOn, size_t nCategories,
@@ -215,29 +200,15 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean toleranceDefi
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
-    instance *w = (instance *)c;
-    fmi3Status s = in_phase(w, "fmi3ExitInitializationMode", IN(INITIALIZATION));
-    if (s != fmi3OK) return s;
-    s = passed(w, real.fmi3ExitInitializationMode(w->inner));
-    if (s > fmi3Warning) return s;
-    if (slave_status(w) & REFUSED) return w->phase == LOST ? fmi3Fatal : fmi3Error;  /* still initializing */
-    w->phase = STEPPING;
-    return s;
+    return exit_initialization((instance *)c, "fmi3ExitInitializationMode", real.fmi3ExitInitializationMode);
 }
 
 fmi3Status fmi3Terminate(fmi3Instance c) {
-    instance *w = (instance *)c;
-    if (outlived(w)) return fmi3OK;
-    fmi3Status s = in_phase(w, "fmi3Terminate", IN(STEPPING));
-    if (s != fmi3OK) return s;
-    return moved(w, real.fmi3Terminate(w->inner), TERMINATED);
+    return terminating((instance *)c, "fmi3Terminate", real.fmi3Terminate);
 }
 
 fmi3Status fmi3Reset(fmi3Instance c) {
-    instance *w = (instance *)c;
-    fmi3Status s = usable(w, "fmi3Reset");
-    if (s != fmi3OK) return s;
-    return moved(w, real.fmi3Reset(w->inner), INSTANTIATED);
+    return resetting((instance *)c, "fmi3Reset", real.fmi3Reset);
 }
 
 /* Get and set Float64 and Int32: checked here, then pythonfmu3's (the hot path: a few compares). */
@@ -316,80 +287,58 @@ fmi3Status fmi3SetClock(fmi3Instance c, const fmi3ValueReference vr[], size_t nv
 }
 
 fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *state) {
-    instance *w = (instance *)c;
-    fmi3Status s = usable(w, "fmi3GetFMUState");
-    if (s != fmi3OK) return s;
-    if (!state) return REFUSE(w, "fmi3GetFMUState: no place for the state given");
-    if (*state) {  /* a state to overwrite: free it, pythonfmu3 would leave it behind */
-        s = passed(w, real.fmi3FreeFMUState(w->inner, state));
-        if (s > fmi3Warning) return s;
-        *state = NULL;
-    }
-    return passed(w, real.fmi3GetFMUState(w->inner, state));
+    return state_taken((instance *)c, "fmi3GetFMUState", state, real.fmi3GetFMUState, real.fmi3FreeFMUState);
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState state) {
     instance *w = (instance *)c;
-    fmi3Status s = usable(w, "fmi3SetFMUState");
-    if (s != fmi3OK) return s;
-    if (!state) return REFUSE(w, "fmi3SetFMUState: no state given");
-    s = passed(w, real.fmi3SetFMUState(w->inner, state));
-    if (s > fmi3Warning) return s;
-    int code = slave_status(w);
-    if (code & REFUSED) return w->phase == LOST ? fmi3Fatal : fmi3Error;
-    w->phase = (code & INITIALIZED) ? STEPPING : INITIALIZATION;  /* where the state was taken */
-    return s;
+    fmi3Status s = state_checked(w, "fmi3SetFMUState", state);
+    return s != fmi3OK ? s : state_set(w, real.fmi3SetFMUState(w->inner, state));
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *state) {
-    instance *w = (instance *)c;
-    fmi3Status s = usable(w, "fmi3FreeFMUState");
-    if (s != fmi3OK || !state || !*state) return s;
-    s = passed(w, real.fmi3FreeFMUState(w->inner, state));
-    if (s <= fmi3Warning) *state = NULL;
-    return s;
+    return state_freed((instance *)c, "fmi3FreeFMUState", state, real.fmi3FreeFMUState);
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState state, size_t *size) {
     instance *w = (instance *)c;
-    fmi3Status s = usable(w, "fmi3SerializedFMUStateSize");
-    if (s == fmi3OK && (!state || !size)) return REFUSE(w, "fmi3SerializedFMUStateSize: no state given");
+    fmi3Status s = state_checked(w, "fmi3SerializedFMUStateSize", state);
+    if (s == fmi3OK && !size) return REFUSE(w, "fmi3SerializedFMUStateSize: no place for the size given");
     return s != fmi3OK ? s : passed(w, real.fmi3SerializedFMUStateSize(w->inner, state, size));
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState state, fmi3Byte bytes[], size_t size) {
     instance *w = (instance *)c;
-    fmi3Status s = usable(w, "fmi3SerializeFMUState");
-    if (s == fmi3OK && (!state || !bytes)) return REFUSE(w, "fmi3SerializeFMUState: no state given");
+    fmi3Status s = state_checked(w, "fmi3SerializeFMUState", state);
+    if (s == fmi3OK && !bytes) return REFUSE(w, "fmi3SerializeFMUState: no buffer given");
     return s != fmi3OK ? s : passed(w, real.fmi3SerializeFMUState(w->inner, state, bytes, size));
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte bytes[], size_t size, fmi3FMUState *state) {
     instance *w = (instance *)c;
     fmi3Status s = usable(w, "fmi3DeserializeFMUState");
-    if (s == fmi3OK && (!bytes || !state)) return REFUSE(w, "fmi3DeserializeFMUState: no bytes given");
-    return s != fmi3OK ? s : passed(w, real.fmi3DeserializeFMUState(w->inner, bytes, size, state));
+    if (s == fmi3OK && (!bytes || !state)) return REFUSE(w, "fmi3DeserializeFMUState: no bytes or no place given");
+    if (s != fmi3OK) return s;
+    *state = NULL;
+    return state_made(w, real.fmi3DeserializeFMUState(w->inner, bytes, size, state), state, real.fmi3FreeFMUState);
 }
 
 fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoint, fmi3Float64 communicationStepSize,
                       fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean *eventHandlingNeeded,
                       fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
     instance *w = (instance *)c;
-    fmi3Status s = in_phase(w, "fmi3DoStep", IN(STEPPING));
-    if (s != fmi3OK) return s;
-    if (!eventHandlingNeeded || !terminateSimulation || !earlyReturn || !lastSuccessfulTime)
+    fmi3Status s = usable(w, "fmi3DoStep");
+    if (s == fmi3OK && (!eventHandlingNeeded || !terminateSimulation || !earlyReturn || !lastSuccessfulTime))
         return REFUSE(w, "fmi3DoStep: the host passed NULL for an output argument");
+    if (s != fmi3OK) return s;
     *eventHandlingNeeded = fmi3False;
     *terminateSimulation = fmi3False;
     *earlyReturn = fmi3False;
     *lastSuccessfulTime = currentCommunicationPoint;
-    if (!(communicationStepSize > 0) || !isfinite(communicationStepSize) || !isfinite(currentCommunicationPoint))
-        return REFUSE(w, "fmi3DoStep: communication step %g s at t = %g s: the step must be finite and > 0",
-                      communicationStepSize, currentCommunicationPoint);
-    s = passed(w, real.fmi3DoStep(w->inner, currentCommunicationPoint, communicationStepSize,
-                                  noSetFMUStatePriorToCurrentPoint, eventHandlingNeeded, terminateSimulation,
-                                  earlyReturn, lastSuccessfulTime));
-    return s == fmi3Discard ? fmi3Error : s;  /* the slave refused the step and said why */
+    s = step_checked(w, "fmi3DoStep", currentCommunicationPoint, communicationStepSize);
+    return s != fmi3OK ? s : stepped(w, real.fmi3DoStep(w->inner, currentCommunicationPoint, communicationStepSize,
+                                                         noSetFMUStatePriorToCurrentPoint, eventHandlingNeeded,
+                                                         terminateSimulation, earlyReturn, lastSuccessfulTime));
 }
 
 /* ---- what these FMUs do not provide: refused with a log line -------------------------- */

@@ -12,6 +12,9 @@
 #ifndef WMR_INSTANCES_H
 #define WMR_INSTANCES_H
 
+#include <pthread.h>
+#include <stdlib.h>
+
 enum { WMR_OK, WMR_WARNING, WMR_DISCARD, WMR_ERROR, WMR_FATAL };
 
 enum phase { INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED, LOST };
@@ -27,6 +30,63 @@ typedef struct {
 
 static void say(const instance *w, WMR_STATUS status, const char *category, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));
+
+/* ---- the registry: the instances and FMU states this loader handed out ----------------------- */
+/* A call with a pointer that is not (any more) one of them is refused without touching it: a host
+ * that frees an instance twice, steps a freed one, or sets a freed or made-up state gets an error,
+ * not a crash. */
+
+typedef struct {
+    const void *pointer;
+    const instance *owner;  /* NULL: the entry is an instance; else a state this instance handed out */
+} handed_out;
+
+static pthread_mutex_t registry_lock = PTHREAD_MUTEX_INITIALIZER;
+static handed_out *registry;
+static size_t registry_size, registry_capacity;
+
+/* Remember pointer (an instance, or a state of owner); 0 if there is no memory for it. */
+static int hand_out(const void *pointer, const instance *owner) {
+    int done = 1;
+    pthread_mutex_lock(&registry_lock);
+    if (registry_size == registry_capacity) {
+        size_t capacity = registry_capacity ? 2 * registry_capacity : 16;
+        handed_out *grown = realloc(registry, capacity * sizeof *grown);
+        if (grown) registry = grown, registry_capacity = capacity;
+        else done = 0;
+    }
+    if (done) registry[registry_size++] = (handed_out){pointer, owner};
+    pthread_mutex_unlock(&registry_lock);
+    return done;
+}
+
+/* Whether pointer is an instance (state = 0) or a state (state = 1) handed out and not taken back. */
+static int is_handed_out(const void *pointer, int state) {
+    int found = 0;
+    pthread_mutex_lock(&registry_lock);
+    for (size_t i = registry_size; i-- > 0 && !found;)
+        found = registry[i].pointer == pointer && (registry[i].owner != NULL) == state;
+    pthread_mutex_unlock(&registry_lock);
+    return found;
+}
+
+/* Forget pointer (and, for an instance, the states it handed out); whether it was handed out. */
+static int take_back(const void *pointer, int state) {
+    int found = 0;
+    pthread_mutex_lock(&registry_lock);
+    for (size_t i = registry_size; i-- > 0;) {
+        int match = registry[i].pointer == pointer && (registry[i].owner != NULL) == state;
+        int its_state = !state && registry[i].owner == pointer;
+        if (match || its_state) {
+            found |= match;
+            registry[i] = registry[--registry_size];
+        }
+    }
+    pthread_mutex_unlock(&registry_lock);
+    return found;
+}
+
+
 
 #define REFUSE(w, ...) (say((w), (WMR_STATUS)WMR_ERROR, "logStatusError", __VA_ARGS__), (WMR_STATUS)WMR_ERROR)
 
@@ -48,7 +108,7 @@ static WMR_STATUS moved(instance *w, WMR_STATUS status, enum phase next) {
 enum { REFUSED = 1, INITIALIZED = 2 };
 
 static WMR_STATUS usable(instance *w, const char *call) {
-    if (!w) return (WMR_STATUS)WMR_ERROR;
+    if (!w || !is_handed_out(w, 0)) return (WMR_STATUS)WMR_ERROR;  /* no instance: no logger to tell */
     if (python_gone())  /* terminate and free answer before they get here (outlived()) */
         return REFUSE(w, "%s: the Python interpreter this FMU's model runs on has been finalized (the host "
                       "process is exiting): nothing can be computed any more", call);
@@ -63,7 +123,7 @@ static WMR_STATUS usable(instance *w, const char *call) {
  * (python_gone()): done, with nothing of pythonfmu's touched (Python owns it and has released it). */
 static int outlived(instance *w) {
     if (!python_gone()) return 0;
-    if (w && w->phase != LOST) w->phase = TERMINATED;
+    if (w && w->phase != LOST) w->phase = TERMINATED;  /* w: an instance handed out (calls.h checks) */
     return 1;
 }
 
