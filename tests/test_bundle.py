@@ -6,6 +6,7 @@ tests/test_without_python.py."""
 import json
 import os
 import zipfile
+from pathlib import Path
 
 import pytest
 
@@ -91,3 +92,49 @@ def test_the_loader_itself_asks_for_glibc_2_7_at_most(fmu_dir, fmu3_dir):
             data = z.read(f"binaries/{folder}/wmr_plant.so")
         assert max(glibc_versions(data)) <= (2, 7)
         assert {"libdl.so.2", "libpthread.so.0"} <= set(needed(data))  # where glibc before 2.34 keeps dlopen
+
+
+def _other_python():
+    """An interpreter of another minor version than this one, with a shared library, or None."""
+    import glob
+    import shutil
+    import subprocess
+    import sys
+
+    ours = f"{sys.version_info[0]}.{sys.version_info[1]}"
+    found = [shutil.which(f"python3.{minor}") for minor in range(10, 15)]
+    found += sorted(glob.glob(os.path.expanduser("~/.pyenv/versions/3.*/bin/python3.*[0-9]")))
+    for python in filter(None, found):
+        done = subprocess.run([python, "-c", "import sys, sysconfig; print(f'{sys.version_info[0]}.{sys.version_info[1]}',"
+                               " sysconfig.get_config_var('Py_ENABLE_SHARED'))"], capture_output=True, text=True)
+        version, _, shared = done.stdout.strip().partition(" ")
+        if done.returncode == 0 and version != ours and version >= "3.10" and shared == "1":
+            return python, version
+    return None
+
+
+@pytest.mark.parametrize("host_python", ["this", "another"])
+def test_in_a_python_host_the_fmu_runs_on_its_interpreter_and_adds_its_bundle_only_for_its_version(unpack, host_python):
+    """The rule of two Python versions in one process (the README): the FMU's code runs on the interpreter the
+    process has; the bundle's modules join it, after the host's own, only where it is of the bundle's version."""
+    import subprocess
+    import sys
+
+    if host_python == "this":
+        python, version = sys.executable, f"{sys.version_info[0]}.{sys.version_info[1]}"
+    else:
+        other = _other_python()
+        if other is None:
+            pytest.skip("no Python of another minor version (3.10 and newer, with its shared library) on this machine")
+        python, version = other
+    pifc = unpack("pifc")
+    done = subprocess.run([python, str(Path(__file__).parent / "ctypes_host.py"), str(pifc.dir), "wmr_pifc"],
+                          capture_output=True, text=True, timeout=120, env={**CLEAN_ENV, "PYTHONNOUSERSITE": "1"})
+    assert done.returncode == 0, done.stderr
+    ran = json.loads(done.stdout.splitlines()[-1])
+    assert ran["statuses"] == [0, 0, 0, 0] and ran["version"] == [int(v) for v in version.split(".")]
+    if host_python == "this":  # the bundle's two entries, after every entry of the host's
+        assert [Path(p).name for p in ran["bundle_entries"]] == bundle.module_path()
+        assert ran["path"][-2:] == ran["bundle_entries"]
+    else:
+        assert ran["bundle_entries"] == []
