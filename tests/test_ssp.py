@@ -1,6 +1,7 @@
 """SSP reader and writer on a small hand-made system: schema validity, round trips, fmpy's reader."""
 
 import math
+import os
 import shutil
 import zipfile
 
@@ -293,3 +294,29 @@ def test_same_structure_gives_the_same_bytes(tmp_path):
     write_ssp(small_structure(), tmp_path / "a.ssp", RESOURCES)
     write_ssp(small_structure(), tmp_path / "b.ssp", RESOURCES)
     assert (tmp_path / "a.ssp").read_bytes() == (tmp_path / "b.ssp").read_bytes()
+
+
+def test_an_archives_fmus_are_unpacked_once_per_process_while_the_archive_stands(paper_ssp, tmp_path):
+    """A sweep reads its archive for every run: its FMUs (3 MB each) come out once, and again when the archive
+    is another file; the limits hold for every read."""
+    import shutil
+
+    from wmr_cosim.archive import UnpackLimits
+    from wmr_cosim.core.errors import UserError
+    from wmr_cosim.ssp.read import open_ssp
+
+    ssp = shutil.copyfile(paper_ssp, tmp_path / "paper_case.ssp")
+
+    def fmu_file(limits=None):
+        with open_ssp(ssp, limits) as package:
+            return package.resolve(package.structure.component("plant").source)
+
+    first = fmu_file()
+    assert fmu_file() == first and first.is_file()
+    with pytest.raises(UserError, match="more than the limit of 1.0 MiB per member"):
+        fmu_file(UnpackLimits(member=1024 * 1024))
+    replaced = tmp_path / "new.ssp"
+    shutil.copyfile(paper_ssp, replaced)
+    os.replace(replaced, ssp)  # another file at the same path
+    again = fmu_file()
+    assert again != first and again.read_bytes() == first.read_bytes()

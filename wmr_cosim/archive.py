@@ -204,6 +204,10 @@ class ZipArchive:
             raise UserError(f"{self.label}: unpacking member {name!r} would write more than the limit of "
                             f"{_human(limits.total)} per archive (--unpack-limits total=...)")
 
+    def check(self, name):
+        """Refuse the file member ``name`` as :meth:`extract` would, without unpacking it (it was, before)."""
+        self._check_size(self.members[name])
+
     def extract(self, name, folder):
         """Unpack the file member ``name`` into ``folder`` (its path below it kept); return the file's path."""
         info = self.members[name]

@@ -117,6 +117,8 @@ class SspPackage:
             member = relative.as_posix()
             if not self._zip.is_file(member):
                 raise UserError(f"{self._origin}: {referrer} refers to {source}, which is not in the archive")
+            if member.lower().endswith(".fmu"):
+                return _kept_fmu(self._zip, member, self.path)
             if not path.is_file():
                 self._zip.extract(member, self.root)  # only what the system refers to is unpacked
             return path
@@ -124,6 +126,35 @@ class SspPackage:
             kind = "which is not a regular file" if path.exists() else "which does not exist"
             raise UserError(f"{self._origin}: {referrer} refers to {source}, {kind}")
         return path
+
+# The FMUs of archives this process read, unpacked once per archive as it stands: a self-contained FMU is
+# 3 MB, and a sweep reads its archive for every run. (ssp path, inode, size, mtime, ctime, member) -> file.
+_KEPT_FMUS = {}
+_KEPT_MOST = 64
+
+
+def _kept_fmu(archive, member, ssp):
+    """The FMU ``member`` of the open SSP ``archive`` (the file ``ssp``), unpacked into a folder of this process's."""
+    import atexit
+    import os
+    import shutil
+
+    stat = os.stat(ssp)
+    key = (os.path.realpath(ssp), stat.st_ino, stat.st_size, stat.st_mtime_ns, stat.st_ctime_ns, member)
+    path = _KEPT_FMUS.get(key)
+    if path is not None and path.is_file():
+        archive.check(member)  # the limits hold as for an unpacking
+        return path
+    if "root" not in _KEPT_FMUS:
+        root = _KEPT_FMUS["root"] = Path(tempfile.mkdtemp(prefix="wmr_ssp_fmus_"))
+        atexit.register(shutil.rmtree, root, True)
+    path = archive.extract(member, tempfile.mkdtemp(dir=_KEPT_FMUS["root"]))
+    _KEPT_FMUS[key] = path
+    while len(_KEPT_FMUS) > _KEPT_MOST + 1:  # the oldest archives' go first
+        oldest = next(k for k in _KEPT_FMUS if k != "root")
+        shutil.rmtree(_KEPT_FMUS.pop(oldest).parent, ignore_errors=True)
+    return path
+
 
 class _Reader:
     """Turns a checked SSD element tree into a :class:`SystemStructure`."""
