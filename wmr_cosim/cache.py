@@ -22,7 +22,8 @@ def cache_dir(*parts):
     else:
         base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
         root = Path(base) / "wmr-cosim"
-    return root.joinpath(*parts)
+    # absolute: hosts are given file URIs of the FMUs unpacked there, which a relative path cannot be
+    return Path(os.path.abspath(root)).joinpath(*parts)
 
 
 def prune(folder, keep_days=30.0):

@@ -12,6 +12,9 @@
 #ifndef WMR_CALLS_H
 #define WMR_CALLS_H
 
+#include <dirent.h>
+#include <unistd.h>
+
 /* ---- instantiation --------------------------------------------------------------------------- */
 
 /* 1 if ``token`` (what the host read as the GUID, FMI 3.0's instantiationToken) is not this FMU's: refused
@@ -50,10 +53,50 @@ static int cannot_make(const instance *host_only, const char *call, const char *
     return 0;
 }
 
+static int is_folder(const char *path) {  /* opendir, not stat: stat is a symbol of glibc 2.33 (python_host.h) */
+    DIR *d = opendir(path);
+    if (d) closedir(d);
+    return d != NULL;
+}
+
+/* The resources folder a host gave, checked (an existing folder) and, where its path holds "%20", given a
+ * symlink in a new folder of /tmp into alias: pythonfmu and pythonfmu3 make every "%20" of the location a
+ * space (what a URI's encoding of one is), so such a folder was not found.  1, or 0 refused with a log line. */
+static int given_resources(const instance *host_only, const char *call, const char *folder, char *alias,
+                           size_t size) {
+    if (!is_folder(folder)) {
+        say(host_only, (WMR_STATUS)WMR_ERROR, "logStatusError", "%s: %s: the resources folder %.300s does not exist",
+            WMR_MODEL_NAME, call, folder);
+        return 0;
+    }
+    alias[0] = 0;
+    if (!strstr(folder, "%20")) return 1;
+    char made[] = "/tmp/wmr-cosim-XXXXXX";
+    if (mkdtemp(made)) {
+        snprintf(alias, size, "%s/resources", made);
+        if (symlink(folder, alias) == 0) return 1;
+        rmdir(made);
+    }
+    alias[0] = 0;
+    say(host_only, (WMR_STATUS)WMR_ERROR, "logStatusError", "%s: %s: the resources' path holds \"%%20\", which "
+        "pythonfmu reads as a space, and no symlink to it could be made in /tmp", WMR_MODEL_NAME, call);
+    return 0;
+}
+
+/* The symlink an instance's resources were given through, and its folder, removed. */
+static void drop_alias(instance *w) {
+    if (!w->alias[0]) return;
+    unlink(w->alias);
+    char *slash = strrchr(w->alias, '/');
+    if (slash) *slash = 0, rmdir(w->alias);
+    w->alias[0] = 0;
+}
+
 /* The instance w, made: registered, or freed again (NULL) if that fails. */
 static instance *made(instance *w, void (*free_inner)(void *)) {
     if (w && w->inner && hand_out(w, NULL)) return w;
     if (w && w->inner) free_inner(w->inner);
+    if (w) drop_alias(w);
     return NULL;
 }
 
@@ -62,6 +105,7 @@ static instance *made(instance *w, void (*free_inner)(void *)) {
 static int freeing(instance *w, void (*free_inner)(void *)) {
     if (!w || !take_back(w, 0)) return 0;  /* never handed out, or freed already: nothing to touch */
     if (!outlived(w) && w->phase != LOST) free_inner(w->inner);
+    drop_alias(w);
     return 1;
 }
 

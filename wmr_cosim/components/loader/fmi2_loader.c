@@ -52,6 +52,7 @@
 #include <limits.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "fmi2Functions.h"
 
@@ -132,6 +133,43 @@ static int slave_status(instance *w) {
 
 #include "calls.h"  /* the registry's use, instantiation's checks, the moves between phases */
 
+/* The folder a resource location names, into path: FMI 2.0 passes a file URI (RFC 3986: file:///p,
+ * file://localhost/p or file:/p, percent-encoded, as fmpy's Path.as_uri() makes it), which pythonfmu
+ * takes for a path once "file://" is cut off: a folder with a space, a non-ASCII letter, '%', '#' or
+ * '?' in its name was not found (and the host crashed).  1, or 0 if it is no file URI of an absolute path. */
+static int resource_folder(const char *location, char *path, size_t size) {
+    const char *p = location;
+    if (strncmp(p, "file:", 5) != 0) return 0;
+    p += 5;
+    if (strncmp(p, "//", 2) == 0) {
+        p += 2;
+        if (strncmp(p, "localhost/", 10) == 0) p += 9;
+        else if (*p != '/') return 0;  /* another host's file */
+    }
+    if (*p != '/') return 0;
+    size_t n = 0;
+    for (; *p && n + 1 < size; p++) {
+        int high, low;
+        if (*p == '%' && sscanf(p + 1, "%1x%1x", &high, &low) == 2 && (high || low)) {
+            path[n++] = (char)(high * 16 + low);
+            p += 2;
+        } else if (*p == '%') {
+            return 0;  /* "%" not followed by two hex digits, or %00 */
+        } else {
+            path[n++] = *p;
+        }
+    }
+    path[n] = 0;
+    if (*p) return 0;
+    if (!is_folder(path)) {  /* many hosts pass the path as it is, not encoded: "%41" there is "%41" */
+        const char *raw = strchr(location + 5, '/');
+        while (raw && raw[1] == '/') raw++;  /* file:/// or file:// */
+        if (strncmp(location, "file://localhost/", 17) == 0) raw = location + 16;
+        if (raw && is_folder(raw)) snprintf(path, size, "%s", raw);
+    }
+    return 1;
+}
+
 /* ---- FMI 2.0 ------------------------------------------------------------------------- */
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -151,6 +189,16 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
             "%s is a co-simulation FMU: it cannot be instantiated for model exchange", WMR_MODEL_NAME);
         return NULL;
     }
+    char folder[4096], resources[4200];
+    if (!resource_folder(fmuResourceLocation, folder, sizeof folder)) {
+        say(&host_only, fmi2Error, "logStatusError",
+            "%s: fmi2Instantiate: the resource location %.300s is not a file URI of an absolute path "
+            "(file:///...)", WMR_MODEL_NAME, fmuResourceLocation);
+        return NULL;
+    }
+    char alias[48] = "";
+    if (!given_resources(&host_only, "fmi2Instantiate", folder, alias, sizeof alias)) return NULL;
+    snprintf(resources, sizeof resources, "file://%s", alias[0] ? alias : folder);  /* pythonfmu cuts file:// off */
     instance *w = calloc(1, sizeof *w);
     if (!w || !(w->name = strdup(name))) {
         free(w);
@@ -161,7 +209,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     w->ours.logger = relay;
     w->ours.componentEnvironment = w;
     w->logging = loggingOn == fmi2True;
-    w->inner = real.fmi2Instantiate(name, fmuType, fmuGUID, fmuResourceLocation, &w->ours, visible, fmi2True);
+    snprintf(w->alias, sizeof w->alias, "%s", alias);
+    w->inner = real.fmi2Instantiate(name, fmuType, fmuGUID, resources, &w->ours, visible, fmi2True);
     if (!made(w, real.fmi2FreeInstance)) {
         free(w->name);
         free(w);

@@ -130,11 +130,16 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
         return NULL;
     }
     if (cannot_make(&host_only, "fmi3InstantiateCoSimulation", resourcePath)) return NULL;
+    char alias[48], resources[64];
+    if (!given_resources(&host_only, "fmi3InstantiateCoSimulation", resourcePath, alias, sizeof alias)) return NULL;
+    snprintf(resources, sizeof resources, "%s/", alias);
     instance *w = calloc(1, sizeof *w);
     if (!w) return NULL;
     *w = host_only;
+    snprintf(w->alias, sizeof w->alias, "%s", alias);
     w->logging = loggingOn == fmi3True;
-    w->inner = real.fmi3InstantiateCoSimulation(instanceName ? instanceName : "", instantiationToken, resourcePath,
+    w->inner = real.fmi3InstantiateCoSimulation(instanceName ? instanceName : "", instantiationToken,
+                                                alias[0] ? resources : resourcePath,
                                                 visible, fmi3True, eventModeUsed, earlyReturnAllowed, NULL, 0, w,
                                                 relay, NULL);
     if (!made(w, real.fmi3FreeInstance)) {

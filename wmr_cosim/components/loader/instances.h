@@ -23,6 +23,7 @@ static const char *PHASE_NAMES[] = {"instantiated", "initialization mode", "step
 
 typedef struct {
     void *inner;   /* pythonfmu's instance */
+    char alias[48];  /* a symlink to the resources, where their path holds "%20" (calls.h) */
     WMR_HOST_FIELDS
     int logging;   /* the host's debug logging */
     enum phase phase;
