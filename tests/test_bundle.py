@@ -138,3 +138,28 @@ def test_in_a_python_host_the_fmu_runs_on_its_interpreter_and_adds_its_bundle_on
         assert ran["path"][-2:] == ran["bundle_entries"]
     else:
         assert ran["bundle_entries"] == []
+
+
+def test_a_cut_libpython_named_by_wmr_cosim_libpython_is_one_line_not_a_sigbus(c_host, unpack, tmp_path):
+    from wmr_cosim.components.loader import loader_plan
+
+    cut = tmp_path / "libpython3.11.so.1.0"
+    cut.write_bytes(Path(loader_plan().libpython).read_bytes()[:1000])
+    pifc = unpack("pifc")
+    done = run_host(c_host, pifc, 0.1, 1, ("u",), env={**CLEAN_ENV, "WMR_COSIM_LIBPYTHON": str(cut)})
+    assert done.returncode == 2  # refused, no signal
+    lines = [line for line in done.stderr.splitlines() if "logStatusFatal" in line]
+    assert len(lines) == 1 and f"{cut} (cut short: 1000 bytes where it needs" in lines[0], done.stderr
+
+
+def test_a_cut_carried_library_is_not_loaded_and_the_machines_python_serves(c_host, unpack):
+    """The carried libpython's libraries (libuuid here) cut short: never mapped (a SIGBUS), the FMU runs on the
+    machine's Python where there is one (tests/test_without_python.py: one log line where there is none)."""
+    from wmr_cosim.components.loader import loader_plan
+
+    pifc = unpack("pifc")
+    library = pifc.dir / "binaries" / "linux64" / "python" / "lib" / "libuuid.so.1"
+    library.write_bytes(library.read_bytes()[:1000])
+    done = run_host(c_host, pifc, 0.1, 1, ("u",), env={**CLEAN_ENV, "LD_DEBUG": "files"})
+    assert done.returncode == 0, done.stderr
+    assert f"file={library}" not in done.stderr and f"file={loader_plan().libpython}" in done.stderr

@@ -407,3 +407,15 @@ DESIGN_CASES = [
 def test_design_tools_at_extreme_values_name_the_parameter(out, capsys, args, culprits):
     args = [a.format(out=out) for a in args]
     assert_refused(capsys, out, args, 2, *culprits)
+
+
+def test_an_fmu_whose_loader_is_cut_short_is_refused_in_one_line_not_a_sigbus(paper_ssp, tmp_path, capsys):
+    """Loading it would map pages past its end: the process would die of a SIGBUS (exit 135), with no word."""
+    def cut(info, data, _):
+        return (info, data[:1000]) if info.filename == "binaries/linux64/wmr_pifc.so" else (info, data)
+    ssp = rewrite_zip(paper_ssp, tmp_path / "cut.ssp", in_fmu(PIFC, cut))
+    out = tmp_path / "o"
+    code, err = wmr(capsys, "run", ssp, "--out", out, "--stop-time", 1, "--no-plots")
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err, err
+    assert "pifc_v: cannot load the binary of wmr_pifc.fmu: binaries/linux64/wmr_pifc.so is 1000 bytes" in err, err
+    assert not (out / "results.csv").exists()

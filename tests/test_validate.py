@@ -49,8 +49,9 @@ def with_loader(source, target, config=None, library=True):
         )[len("binaries/linux64/"):-3]
     library_member = f"binaries/linux64/{identifier}_pythonfmu.so"
     add = {}
-    if library:
-        add[library_member] = b"\x7fELF not really"
+    if library:  # pythonfmu's library as built (validate checks it is a whole ELF file)
+        with zipfile.ZipFile(source) as z:
+            add[library_member] = z.read(library_member)
     if config is not None:
         add[LOADER_CONFIG] = json.dumps(config).encode()
     return rewrite(source, target, drop=(library_member, LOADER_CONFIG, "binaries/linux64/python/"), add=add)
@@ -70,11 +71,11 @@ def test_every_artefact_build_makes_passes(fmu_dir, paper_ssp, capsys):
 
 
 def test_validation_never_loads_the_binary(fmu_dir, tmp_path):
-    """A binary that no loader could open changes nothing: validate reads the model description only."""
+    """A binary that no loader could open is read, not loaded: validate names it, and runs no code of it."""
     fmu = fmu_path(fmu_dir, "plant")
     binary = "binaries/linux64/wmr_plant.so"
     broken = rewrite(fmu, tmp_path / fmu.name, drop=(binary,), add={binary: b"not a library"})
-    assert validate_fmu(broken).problems == validate_fmu(fmu).problems
+    assert validate_fmu(broken).problems == validate_fmu(fmu).problems + [f"{binary} is 13 bytes, not an ELF file"]
 
 
 # -- broken FMUs -----------------------------------------------------------------------------------
@@ -343,7 +344,7 @@ def test_command_line(fmu_dir, tmp_path, capsys):
     recorded = LOADER["libpython"]
     here = "present here" if Path(recorded).is_file() else "not on this machine"
     with zipfile.ZipFile(complete) as z:
-        glibc = oldest_glibc([z.read("binaries/linux64/wmr_plant.so")])  # the fake pythonfmu library is no ELF
+        glibc = oldest_glibc([z.read("binaries/linux64/wmr_plant.so"), z.read("binaries/linux64/wmr_plant_pythonfmu.so")])
     assert r.out == (f"{complete}: OK (FMI 2.0 co-simulation FMU wmr_plant, 4 inputs, 6 outputs, 10 parameters; "
                      f"in a host without Python it loads $WMR_COSIM_LIBPYTHON, else {recorded} ({here}), "
                      f"else libpython3.11.so.1.0 from the dynamic linker's path; its binaries need glibc {glibc} or "
@@ -431,3 +432,15 @@ def test_a_module_in_the_manifest_but_not_in_the_fmu_and_a_missing_libpython_are
     assert status == 1
     assert f"{broken}: the interpreter it carries: no {BUNDLE}/libpython3.11.so.1.0" in out, out
     assert f"{broken}: the interpreter it carries: module math is in its manifest but not in it" in out, out
+
+
+def test_a_binary_cut_short_is_named(fmu_dir, tmp_path, capsys):
+    """A host that loads it dies of a SIGBUS (its pages past the end): validate says so, and run refuses it."""
+    fmu = fmu_path(fmu_dir, "pifc")
+    with zipfile.ZipFile(fmu) as z:
+        loader_bytes = z.read("binaries/linux64/wmr_pifc.so")
+    broken = rewrite(fmu, tmp_path / "wmr_pifc.fmu", drop=("binaries/linux64/wmr_pifc.so",),
+                     add={"binaries/linux64/wmr_pifc.so": loader_bytes[:1000]})
+    status, out, _ = run(capsys, broken)
+    assert status == 1
+    assert any(line.startswith(f"{broken}: binaries/linux64/wmr_pifc.so is 1000 bytes where its segments") for line in out), out

@@ -50,7 +50,7 @@ from lxml import etree
 from .components.loader import MANIFEST_MEMBER, real_library_name
 from .components.loader.bundle import FOLDER as BUNDLE_FOLDER
 from .components.loader.bundle import MANIFEST as BUNDLE_MANIFEST
-from .components.loader.elf import needed, oldest_glibc
+from .components.loader.elf import cut_short, needed, oldest_glibc
 from .components.record import FINGERPRINT_MEMBER
 from .components.interface import UNITS
 from .core.errors import UserError
@@ -347,6 +347,11 @@ def _fmu_problems(fmu):
         binary = f"{folder}/{identifier}.so"
         if binary not in names:
             problems.append(f"no binary for {folder.split('/')[1]} ({binary})")
+        for member in sorted(n for n in names if n.startswith(f"{folder}/") and (n.endswith(".so") or ".so." in n)):
+            data = archive.read(member)
+            cut = cut_short(data) if data[:4] == b"\x7fELF" or member == binary else None
+            if cut:  # a host that loads it dies of a SIGBUS
+                problems.append(f"{member} is {cut}")
         problems += _unit_problems(md)
         if FINGERPRINT_MEMBER in names:  # this project's FMU
             problems += loader_problems(names, identifier, archive.read, folder)

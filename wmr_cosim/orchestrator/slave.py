@@ -52,6 +52,7 @@ from fmpy.fmi3 import printLogMessage as print_fmi3_message
 from ..archive import safe_unpack
 from ..cache import cache_dir, prune
 from ..components.loader.bundle import FOLDER as BUNDLE
+from ..components.loader.elf import cut_short
 from ..core.errors import UserError
 
 __all__ = ["FmuSlave", "FmiLog", "extracted_fmu", "STATUS_NAMES", "FMI_OK", "FMI_WARNING", "FMI_DISCARD", "FMI_FATAL"]
@@ -320,6 +321,15 @@ class FmuSlave:
         self.instantiated = False
         self.fmi = 3 if model_description.fmiVersion.startswith("3.") else 2
         unzipdir = extracted_fmu(fmu_path)
+        platform = fmpy.platform if self.fmi == 2 else fmpy.platform_tuple
+        binary = Path(unzipdir, "binaries", platform, f"{model_description.coSimulation.modelIdentifier}.so")
+        try:
+            cut = cut_short(binary.read_bytes()) if binary.is_file() else None
+        except OSError:
+            cut = None  # fmpy says why it cannot be read
+        if cut:  # loading it would be a SIGBUS of this process, not an error
+            raise UserError(f"{name}: cannot load the binary of {self.fmu_path.name}: "
+                            f"binaries/{platform}/{binary.name} is {cut}")
         try:
             with _LOAD_LOCK:
                 self.fmu = (FMU2SlaveReadOnce if self.fmi == 2 else FMU3SlaveReadOnce)(

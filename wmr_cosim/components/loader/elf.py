@@ -11,7 +11,7 @@ Standard library only: ``wmr-cosim validate`` reads FMUs with it on machines wit
 import re
 import struct
 
-__all__ = ["needed", "glibc_versions", "oldest_glibc"]
+__all__ = ["cut_short", "needed", "glibc_versions", "oldest_glibc"]
 
 _SHT_DYNAMIC, _SHT_GNU_VERNEED = 6, 0x6FFFFFFE
 _DT_NEEDED = 1
@@ -32,6 +32,27 @@ def _sections(data):
 def _string(data, table, index):
     start = table[1] + index
     return data[start:data.index(b"\0", start)].decode("ascii", "replace")
+
+
+def cut_short(data):
+    """Why the ELF file ``data`` is not whole (a str), or None: a file cut short maps pages past its end,
+    and touching them is a SIGBUS of the process that loads it, not an error it can report."""
+    if len(data) < 64 or data[:4] != b"\x7fELF":
+        return f"{len(data)} bytes, not an ELF file"
+    if data[4] != 2 or data[5] != 1:
+        return "not an ELF64 little-endian file"
+    phoff, = struct.unpack_from("<Q", data, 0x20)
+    shoff, = struct.unpack_from("<Q", data, 0x28)
+    phentsize, phnum = struct.unpack_from("<HH", data, 0x36)
+    shentsize, shnum = struct.unpack_from("<HH", data, 0x3A)
+    if phoff + phnum * phentsize > len(data):
+        return f"{len(data)} bytes, its program headers end at byte {phoff + phnum * phentsize}"
+    end = max([shoff + shnum * shentsize] + [
+        offset + size for kind, offset, size in
+        (struct.unpack_from("<I4xQ16xQ", data, phoff + i * phentsize) for i in range(phnum)) if kind == 1])
+    if end > len(data):
+        return f"{len(data)} bytes where its segments and section headers need {end}"
+    return None
 
 
 def needed(data):

@@ -43,9 +43,53 @@ static void append_tried(char *tried, size_t size, const char *what, const char 
     snprintf(tried + used, size - used, "%s%s (%s)", used ? "; " : "", what, why);
 }
 
+/* Whether the ELF file at path is cut short (loader/elf.py's cut_short): its segments and section headers
+ * past its end.  dlopen maps such a file and the first touch of a page past the end is a SIGBUS of the
+ * host, not an error; so it is checked first, reading the file.  A name without '/' (found by the dynamic
+ * linker) is not checked.  1 with why, or 0. */
+static int cut_short(const char *path, char *why, size_t size) {
+    if (!strchr(path, '/')) return 0;
+    FILE *f = fopen(path, "rb");
+    if (!f) return 0;  /* dlopen says why */
+    unsigned char header[64];
+    long length = -1;
+    unsigned long long end = 0;
+    if (fread(header, 1, sizeof header, f) == sizeof header && !memcmp(header, "\x7f" "ELF", 4) && header[4] == 2) {
+        unsigned long long phoff, shoff;
+        unsigned short phentsize, phnum, shentsize, shnum;
+        memcpy(&phoff, header + 0x20, 8), memcpy(&shoff, header + 0x28, 8);
+        memcpy(&phentsize, header + 0x36, 2), memcpy(&phnum, header + 0x38, 2);
+        memcpy(&shentsize, header + 0x3A, 2), memcpy(&shnum, header + 0x3C, 2);
+        end = shoff + (unsigned long long)shnum * shentsize;
+        for (unsigned i = 0; i < phnum && !fseek(f, (long)(phoff + (unsigned long long)i * phentsize), SEEK_SET); i++) {
+            unsigned char entry[56];
+            if (fread(entry, 1, sizeof entry, f) != sizeof entry) { end = ~0ull; break; }
+            unsigned type;
+            unsigned long long offset, filesz;
+            memcpy(&type, entry, 4), memcpy(&offset, entry + 8, 8), memcpy(&filesz, entry + 32, 8);
+            if (type == 1 && offset + filesz > end) end = offset + filesz;  /* PT_LOAD */
+        }
+    } else {
+        end = ~0ull;
+    }
+    if (!fseek(f, 0, SEEK_END)) length = ftell(f);
+    fclose(f);
+    if (length >= 0 && end > (unsigned long long)length) {
+        if (end == ~0ull) snprintf(why, size, "%ld bytes: not a whole ELF file", length);
+        else snprintf(why, size, "cut short: %ld bytes where it needs %llu", length, end);
+        return 1;
+    }
+    return 0;
+}
+
 /* Load a libpython for the whole process; 1 on success. */
 static int try_libpython(const char *name, char *tried, size_t size) {
     if (!name || !*name) return 0;
+    char whole[128];
+    if (cut_short(name, whole, sizeof whole)) {
+        append_tried(tried, size, name, whole);
+        return 0;
+    }
     if (dlopen(name, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE)) return 1;
     const char *why = dlerror();
     append_tried(tried, size, name, why ? why : "not loadable");
@@ -132,6 +176,11 @@ static int preload_libraries(const char *folder, char *tried, size_t size) {
             if (!pending[i]) continue;
             if (dlopen(names[i], RTLD_NOW | RTLD_NOLOAD)) { pending[i] = 0, left--, progress = 1; continue; }
             snprintf(path, sizeof path, "%s/%s", dir, names[i]);
+            char why[128];
+            if (cut_short(path, why, sizeof why)) {
+                append_tried(tried, size, path, why);
+                return 0;
+            }
             if (dlopen(path, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE)) pending[i] = 0, left--, progress = 1;
         }
     }
@@ -268,6 +317,11 @@ static void *open_real_library(char *path, size_t size) {
         return NULL;
     }
     snprintf(path, size, "%s/%s", folder, WMR_REAL_LIBRARY);
+    char why[128];
+    if (cut_short(path, why, sizeof why)) {
+        snprintf(load_error, sizeof load_error, "cannot load %s: %s", path, why);
+        return NULL;
+    }
     void *handle = dlopen(path, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
     if (!handle) snprintf(load_error, sizeof load_error, "cannot load %s: %s", path, dlerror());
     return handle;
