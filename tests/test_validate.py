@@ -444,3 +444,34 @@ def test_a_binary_cut_short_is_named(fmu_dir, tmp_path, capsys):
     status, out, _ = run(capsys, broken)
     assert status == 1
     assert any(line.startswith(f"{broken}: binaries/linux64/wmr_pifc.so is 1000 bytes where its segments") for line in out), out
+
+
+@pytest.mark.parametrize("member, data, said", [
+    ("../outside.txt", b"x", "member '../outside.txt' has an absolute path or a '..' component"),
+    ("/etc/absolute.txt", b"x", "member '/etc/absolute.txt' has an absolute path or a '..' component"),
+    ("modelDescription.xml", None, "member 'modelDescription.xml' appears twice"),
+])
+def test_validate_refuses_an_fmu_that_run_refuses_to_unpack(fmu_dir, tmp_path, capsys, member, data, said):
+    import warnings
+
+    fmu = fmu_path(fmu_dir, "plant")
+    broken = tmp_path / "wmr_plant.fmu"
+    broken.write_bytes(fmu.read_bytes())
+    with zipfile.ZipFile(broken, "a") as z, warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # zipfile warns of a name twice: the point here
+        z.writestr(member, data if data is not None else z.read(member))
+    status, out, _ = run(capsys, broken)
+    assert status == 1 and out == [f"{broken}: {said}; refusing the archive" if "twice" in said
+                                   else f"{broken}: {said}; refusing to unpack the archive"], out
+
+
+def test_validate_refuses_an_ssp_with_its_system_structure_twice(paper_ssp, tmp_path, capsys):
+    import warnings
+
+    broken = tmp_path / "paper_case.ssp"
+    broken.write_bytes(paper_ssp.read_bytes())
+    with zipfile.ZipFile(broken, "a") as z, warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        z.writestr("SystemStructure.ssd", z.read("SystemStructure.ssd"))
+    status, out, _ = run(capsys, broken)
+    assert status == 1 and out == [f"{broken}: member 'SystemStructure.ssd' appears twice; refusing the archive"], out

@@ -132,6 +132,25 @@ def _check_type(archive, info):
         raise UserError(f"{archive}: member {info.filename!r} is {what}; refusing to unpack the archive")
 
 
+def checked_members(archive, label, limits=None):
+    """The members of the open zip ``archive`` by name, checked by the rules of unpacking (the module
+    docstring): at most ``limits.members`` of them, no absolute or '..' path, no link, FIFO or device, no name
+    twice.  Raises UserError naming ``label`` and the member."""
+    limits = limits or DEFAULT_LIMITS
+    infos = archive.infolist()
+    if len(infos) > limits.members:
+        raise UserError(f"{label}: {len(infos)} members, more than the limit of {limits.members}")
+    members = {}
+    for info in infos:
+        _check_name(label, info.filename)
+        _check_type(label, info)
+        name = info.filename.rstrip("/")
+        if name in members:
+            raise UserError(f"{label}: member {info.filename!r} appears twice; refusing the archive")
+        members[name] = info
+    return members
+
+
 class ZipArchive:
     """An untrusted zip archive opened for unpacking selected members (see the module docstring).
 
@@ -160,17 +179,7 @@ class ZipArchive:
         except (zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError, RuntimeError, EOFError, ValueError) as e:
             raise UserError(f"{self.label}: damaged or unsupported zip archive ({e})") from None
         try:
-            infos = self._zip.infolist()
-            if len(infos) > self.limits.members:
-                raise UserError(f"{self.label}: {len(infos)} members, more than the limit of {self.limits.members}")
-            self.members = {}
-            for info in infos:
-                _check_name(self.label, info.filename)
-                _check_type(self.label, info)
-                name = info.filename.rstrip("/")
-                if name in self.members:
-                    raise UserError(f"{self.label}: member {info.filename!r} appears twice; refusing the archive")
-                self.members[name] = info
+            self.members = checked_members(self._zip, self.label, self.limits)
         except BaseException:
             self._zip.close()
             raise

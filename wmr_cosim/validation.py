@@ -53,6 +53,7 @@ from .components.loader.bundle import MANIFEST as BUNDLE_MANIFEST
 from .components.loader.elf import cut_short, needed, oldest_glibc
 from .components.record import FINGERPRINT_MEMBER
 from .components.interface import UNITS
+from .archive import checked_members
 from .core.errors import UserError
 from .ssp import schema
 from .ssp.common import NAMESPACES, SSD_NAME, relative_path
@@ -117,12 +118,19 @@ def validate(path):
 
 
 def _zip_members(data, what):
-    """``(ZipFile, set of member names)``, or raise ValueError with the problem."""
+    """``(ZipFile, set of member names)``, or raise ValueError with the problem: not a zip archive, or one
+    that ``run`` refuses to unpack (:func:`wmr_cosim.archive.checked_members`: absolute or '..' paths,
+    links and devices, a name twice)."""
     try:
         archive = zipfile.ZipFile(data)
-        return archive, set(archive.namelist())
     except (zipfile.BadZipFile, OSError, EOFError) as e:
         raise ValueError(f"not a zip archive, so not an {what} ({e})") from None
+    try:
+        checked_members(archive, "-")
+    except UserError as e:
+        archive.close()
+        raise ValueError(str(e).split(": ", 1)[1]) from None
+    return archive, set(archive.namelist())
 
 
 def loader_problems(names, model_identifier, read, binaries=LINUX64):
@@ -637,9 +645,6 @@ def validate_ssp(path):
     except ValueError as e:
         return Report(path, [str(e)])
     with archive:
-        bad = [n for n in names if PurePosixPath(n).is_absolute() or ".." in PurePosixPath(n).parts]
-        if bad:
-            return Report(path, [f"member {bad[0]!r} has an absolute path or a '..' component"])
         if SSD_NAME not in names:
             return Report(path, [f"no {SSD_NAME}"])
         check = _SspCheck(archive, names)
