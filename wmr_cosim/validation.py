@@ -37,7 +37,6 @@ import ast
 import io
 import json
 import re
-import struct
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
@@ -50,7 +49,7 @@ from lxml import etree
 from .components.loader import MANIFEST_MEMBER, real_library_name
 from .components.loader.bundle import FOLDER as BUNDLE_FOLDER
 from .components.loader.bundle import MANIFEST as BUNDLE_MANIFEST
-from .components.loader.elf import cut_short, needed, oldest_glibc
+from .components.loader.elf import cut_short, oldest_glibc
 from .components.record import FINGERPRINT_MEMBER
 from .components.interface import UNITS
 from .archive import checked_members
@@ -389,15 +388,13 @@ def _fmu_summary(md):
 
 
 def _elf_files(archive, names, folder):
-    """The bytes of the ELF shared libraries in ``folder`` of the FMU ``archive`` (others are skipped)."""
+    """The bytes of the whole ELF shared libraries in ``folder`` of the FMU ``archive`` (others are skipped:
+    :func:`_fmu_problems` names them)."""
     for name in sorted(names):
         if name.startswith(f"{folder}/") and (name.endswith(".so") or ".so." in name):
             data = archive.read(name)
-            try:
-                needed(data)
-            except (ValueError, struct.error, IndexError):
-                continue
-            yield data
+            if cut_short(data) is None:
+                yield data
 
 
 def loader_note(path):

@@ -50,13 +50,12 @@ def build(args):
         results += write_reference_results(folder, force=args.force)
         results.append(write_paper_case(folder, force=args.force, fmi=fmi))
         results.append(write_intelligent_space(folder, force=args.force, fmi=fmi))
-        # why the FMUs are not what was asked (the reason after the FMU's name): one line for all of them
-        reasons |= {(r.warning or r.note).split(": ", 1)[1] for r in fmus if r.warning or r.note}
-        small = any(r.warning for r in fmus)
+        # why the FMUs are not what was asked (what they need, the reason after the FMU's name): one line for all
+        reasons |= {("run only in hosts that run Python" if r.warning else "use the Python of the machine that runs "
+                     "them", (r.warning or r.note).split(": ", 1)[1]) for r in fmus if r.warning or r.note}
     for result in results:
         kind = f" ({result.kind()})" if result.path.suffix == ".fmu" else ""
         print(f"{'wrote' if result.built else 'up to date'} {result.path}{kind}")
-    for reason in sorted(reasons):
-        needs = "run only in hosts that run Python" if small else "use the Python of the machine that runs them"
+    for needs, reason in sorted(reasons):
         print(f"warning: the FMUs {needs}: {reason}", file=sys.stderr)
     return 0
